@@ -1,0 +1,1 @@
+"""What runs on the robot: it sees Observations and the VLM, never the world."""

@@ -1,0 +1,1 @@
+"""heven.agent.perception."""

@@ -1,0 +1,1 @@
+"""The benchmark: episodes, metrics, runner and reports. Wires world, agent and vlm together."""

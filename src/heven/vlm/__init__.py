@@ -1,0 +1,1 @@
+"""VLM backends behind core's protocol."""
