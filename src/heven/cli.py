@@ -1,8 +1,224 @@
-"""The `heven` command."""
+"""The `heven` command: parses arguments, calls one library function, prints the result.
 
+Bad input (a malformed file, an unknown name, a bad number) exits with code 2 and one line
+naming what is wrong; `--json` prints machine-readable output on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
 import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from heven import __version__
+from heven.core import HevenError
+
+Handler = Callable[[argparse.Namespace], object]
 
 
-def main(argv: list[str] | None = None) -> int:
-    print("heven: not yet wired", file=sys.stderr)
-    return 2
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text} must be >= 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    value = _non_negative_int(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return value
+
+
+def _emit(args: argparse.Namespace, payload: object, text: str) -> None:
+    print(json.dumps(payload, indent=1) if args.json else text)
+
+
+# --- scenes -------------------------------------------------------------------------------
+
+
+def _scenes_generate(args: argparse.Namespace) -> int:
+    from heven.bench.progress import progress
+    from heven.world.generation import generate_scenes
+    from heven.world.scene import save_scene
+
+    out = Path(args.out)
+    written = []
+    scenes = generate_scenes(args.suite, args.count, args.seed)
+    for scene in progress(scenes, total=args.count, description=f"generating {args.suite}"):
+        path = out / f"{scene.id}.json"
+        save_scene(scene, path)
+        written.append(str(path))
+    _emit(args, {"scenes": written}, f"wrote {len(written)} scenes to {out}")
+    return 0
+
+
+def _scenes_import(args: argparse.Namespace) -> int:
+    from heven.world.importers.procthor import import_ai2thor_metadata, import_procthor
+    from heven.world.scene import save_scene
+
+    out = Path(args.out)
+    source = import_ai2thor_metadata(limit=args.limit) if args.ai2thor else None
+    if source is None:
+        if args.file is None:
+            raise HevenError("give a house FILE, or --ai2thor for the scenes procthor ships")
+        source = import_procthor(args.file, limit=args.limit)
+    written, reports = [], []
+    for scene, report in source:
+        path = out / f"{scene.id}.json"
+        save_scene(scene, path)
+        written.append(str(path))
+        reports.append(report.to_dict())
+    skipped = sum(len(r.get("skipped", [])) for r in reports)
+    _emit(
+        args,
+        {"scenes": written, "reports": reports},
+        f"wrote {len(written)} scenes to {out} ({skipped} assets skipped; see --json)",
+    )
+    return 0
+
+
+def _scenes_show(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from heven.world.render import render_scene
+    from heven.world.scene import load_scene
+
+    scene = load_scene(args.scene)
+    trajectory = np.loadtxt(args.trajectory, delimiter=",", ndmin=2) if args.trajectory else None
+    render_scene(scene, args.out, trajectory=trajectory, title=scene.id)
+    _emit(args, {"png": str(args.out)}, f"wrote {args.out}")
+    return 0
+
+
+def _scenes_validate(args: argparse.Namespace) -> int:
+    from heven.world.scene import load_scene
+    from heven.world.validate import validate_scene
+
+    results = {}
+    for path in args.scenes:
+        problems = validate_scene(load_scene(path))
+        results[str(path)] = [p.to_dict() for p in problems]
+    bad = {path: problems for path, problems in results.items() if problems}
+    lines = [
+        f"{path}: {p['check']}: {p['element']}: {p['message']}" for path in bad for p in bad[path]
+    ]
+    lines.append(f"{len(results) - len(bad)} of {len(results)} scenes valid")
+    _emit(args, {"scenes": results, "valid": len(results) - len(bad)}, "\n".join(lines))
+    return 1 if bad else 0
+
+
+# --- episodes ------------------------------------------------------------------------------
+
+
+def _episodes_generate(args: argparse.Namespace) -> int:
+    from heven.bench.episodes import generate_episodes, save_episodes
+    from heven.bench.scenes import load_scene_dir
+
+    scenes = load_scene_dir(args.scenes)
+    episodes = generate_episodes(scenes, args.per_scene, args.seed)
+    save_episodes(episodes, args.out)
+    _emit(
+        args,
+        {"episodes": len(episodes), "out": str(args.out)},
+        f"wrote {len(episodes)} episodes from {len(scenes)} scenes to {args.out}",
+    )
+    return 0
+
+
+# --- demo ----------------------------------------------------------------------------------
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from heven.bench.demo import format_demo, run_demo
+
+    result = run_demo(Path(args.out), seed=args.seed)
+    _emit(args, result, format_demo(result))
+    return 0
+
+
+# --- parser --------------------------------------------------------------------------------
+
+
+def _add(sub, name: str, handler: Handler, help_text: str) -> argparse.ArgumentParser:
+    parser = sub.add_parser(name, help=help_text, description=help_text)
+    parser.set_defaults(handler=handler)
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    return parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="heven", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"heven {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    commands = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
+
+    scenes = commands.add_parser("scenes", help="generate, import, show and validate homes")
+    scene_cmds = scenes.add_subparsers(dest="scenes_command", required=True, metavar="ACTION")
+    gen = _add(scene_cmds, "generate", _scenes_generate, "generate procedural homes")
+    gen.add_argument("--suite", required=True, choices=["multi-room", "single-room"])
+    gen.add_argument("--count", type=_positive_int, default=1)
+    gen.add_argument("--seed", type=_non_negative_int, default=0)
+    gen.add_argument("--out", required=True, type=Path, help="output folder")
+
+    imp = _add(scene_cmds, "import-procthor", _scenes_import, "import ProcTHOR-format houses")
+    imp.add_argument("file", nargs="?", help="house .json, list .json, or .jsonl[.gz]")
+    imp.add_argument("--ai2thor", action="store_true", help="the iTHOR scenes procthor ships")
+    imp.add_argument("--out", required=True, type=Path)
+    imp.add_argument("--limit", type=_positive_int, default=None)
+
+    show = _add(scene_cmds, "show", _scenes_show, "draw a home from above as a PNG")
+    show.add_argument("scene", type=Path)
+    show.add_argument("--out", required=True, type=Path)
+    show.add_argument("--trajectory", type=Path, help="CSV of x,y[,yaw] rows to draw")
+
+    val = _add(scene_cmds, "validate", _scenes_validate, "check scene files")
+    val.add_argument("scenes", nargs="+", type=Path)
+
+    episodes = commands.add_parser("episodes", help="search episodes over a folder of homes")
+    ep_cmds = episodes.add_subparsers(dest="episodes_command", required=True, metavar="ACTION")
+    epgen = _add(ep_cmds, "generate", _episodes_generate, "generate search episodes")
+    epgen.add_argument("--scenes", required=True, type=Path)
+    epgen.add_argument("--per-scene", type=_positive_int, default=10)
+    epgen.add_argument("--seed", type=_non_negative_int, default=0)
+    epgen.add_argument("--out", required=True, type=Path)
+
+    demo = _add(commands, "demo", _demo, "generate two homes and drive a scripted robot")
+    demo.add_argument("--out", type=Path, default=Path("demo-out"))
+    demo.add_argument("--seed", type=_non_negative_int, default=0)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return int(args.handler(args) or 0)
+    except HevenError as err:
+        print(f"heven: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("heven: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
