@@ -17,6 +17,17 @@ from heven.core.observation import (
 )
 from heven.core.protocols import Clock, Detector, Robot
 from heven.core.units import STEP_ROTATION_RAD, STEP_TRANSLATION_M, motion_steps
+from heven.core.vlm import (
+    VLM,
+    Candidate,
+    Caption,
+    ObjectView,
+    ParsedQuery,
+    Scores,
+    Usage,
+    Verification,
+    VLMImage,
+)
 
 __all__ = [
     "SIZE_CLASSES",
@@ -24,8 +35,11 @@ __all__ = [
     "STEP_ROTATION_RAD",
     "STEP_TRANSLATION_M",
     "TARGET_CATEGORIES",
+    "VLM",
     "Box3D",
     "CameraIntrinsics",
+    "Candidate",
+    "Caption",
     "Clock",
     "ConfigError",
     "Detection",
@@ -34,11 +48,17 @@ __all__ = [
     "HevenError",
     "InputError",
     "MotionResult",
+    "ObjectView",
     "Observation",
+    "ParsedQuery",
     "Pose2D",
     "Robot",
     "SceneFormatError",
+    "Scores",
+    "Usage",
+    "VLMImage",
     "VelocityCommand",
+    "Verification",
     "VirtualClock",
     "WallClock",
     "motion_steps",
