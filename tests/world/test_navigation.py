@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import numpy as np
@@ -5,6 +6,7 @@ import pytest
 
 from heven.core import InputError
 from heven.world.navigation import NavGrid, NavGridConfig, path_length
+from heven.world.scene import parse_scene
 
 RES = 0.05
 
@@ -93,7 +95,7 @@ def test_shortest_path_is_free_taut_and_as_long_as_the_geodesic(make_room):
     path = grid.shortest_path(start, goal)
     assert np.allclose(path[0], start)
     assert goal[tuple(grid.to_cell(path[-1]))]
-    assert all(segment_is_free(grid, a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+    assert all(segment_is_free(grid, a, b) for a, b in itertools.pairwise(path))
     assert len(path) <= 8  # a few corners around the wall end, not one point per cell
     assert abs(path_length(path) - grid.geodesic_distance(start, goal)) < 3 * RES
 
@@ -109,8 +111,6 @@ def test_two_rooms_connect_through_their_door(two_rooms):
 
 
 def test_rooms_without_a_door_are_unreachable(two_rooms_data):
-    from heven.world.scene import parse_scene
-
     two_rooms_data["doors"] = []
     two_rooms_data["walls"].append({"id": "plug", "a": [4, 1], "b": [4, 2], "thickness": 0.1})
     grid = NavGrid.from_scene(parse_scene(two_rooms_data))
