@@ -1,0 +1,1 @@
+"""Data files of heven.world (see docs/assets.md)."""
