@@ -222,6 +222,12 @@ class NavGrid:
             return None
         return self.to_cell(snapped), moved
 
+    def polygon_mask(self, vertices: np.ndarray) -> np.ndarray:
+        """Cells whose centres lie inside the polygon of (K, 2) vertices, (H, W) bool (free or
+        not; combine with `free`)."""
+        rasteriser = _Rasteriser(self.origin, self.resolution, self.shape)
+        return rasteriser.fill([np.asarray(vertices, dtype=float)])
+
     # ----------------------------------------------------------------- connectivity
 
     @cached_property
