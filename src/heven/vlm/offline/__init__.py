@@ -1,0 +1,1 @@
+"""The offline VLM: MiniLM sentence embeddings plus Housekeep placement commonsense."""
