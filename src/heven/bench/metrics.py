@@ -53,8 +53,9 @@ class EpisodeResult:
     success: STOP within the success radius of the target. category_error: STOP within it of
     a wrong instance of the target's category, and not a success. spl: success * l / max(p, l).
     d2g: geodesic distance from the end position to the target's success region (0 within the
-    success radius, inf if unreachable). steps: motion steps (heven.core.motion_steps) up to the end. path_length: p,
-    the length travelled. shortest_path: l, the geodesic from the start to the success region.
+    success radius, inf if unreachable). steps: motion steps (heven.core.motion_steps) up to the
+    end. path_length: p, the length travelled. shortest_path: l, the geodesic from the start to
+    the success region.
     """
 
     episode_id: str
