@@ -56,8 +56,9 @@ class OfflineConfig:
     neighbours: Housekeep objects pooled for an object Housekeep lacks; neighbour_temperature
         the softmax temperature over their cosine similarities.
     match_temperature: softmax temperature matching a phrase to room / receptacle names.
-    prior_weight, similarity_weight, recall_weight: logit weights of the retrieved placement
-        prior, the query-candidate embedding similarity, and the recall of a seen target.
+    prior_weight, context_weight, similarity_weight, recall_weight: logit weights of the
+        retrieved placement prior, the placement overlap of listed objects with the target,
+        the query-candidate embedding similarity, and the recall of a seen target object.
     score_temperature: temperature of the final softmax over candidates.
     recall_similarity: cosine similarity above which a phrase names the target category.
     verify_threshold: confidence at or above which `verify` says is_target.
@@ -70,6 +71,7 @@ class OfflineConfig:
     neighbour_temperature: float = 0.05
     match_temperature: float = 0.05
     prior_weight: float = 3.0
+    context_weight: float = 2.0
     similarity_weight: float = 2.0
     recall_weight: float = 6.0
     score_temperature: float = 1.0

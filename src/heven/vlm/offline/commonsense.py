@@ -1,0 +1,115 @@
+"""Where things are kept and left, retrieved from Housekeep through MiniLM embeddings.
+
+An object Housekeep annotated gets its own votes; any other object (keys, a wallet, a
+cellphone) gets the votes of its nearest Housekeep objects in embedding space, weighted by a
+softmax over cosine similarity. A phrase of a candidate's text (a room or furniture name from
+an open-vocabulary detector) is matched softly to Housekeep's rooms and receptacles the same
+way, and recognized as an object rather than a receptacle when it is nearer to an object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import numpy as np
+
+from heven.vlm.offline.embedder import MiniLMEmbedder
+from heven.vlm.offline.placements import PlacementTable
+from heven.vlm.offline.vocabulary import normalize
+
+#: A phrase's best cosine similarity to a room or receptacle name maps to a match weight
+#: that rises linearly from 0 at MATCH_FLOOR to 1 at MATCH_FULL.
+MATCH_FLOOR = 0.45
+MATCH_FULL = 0.75
+
+
+def _softmax(logits: np.ndarray, temperature: float, axis: int = -1) -> np.ndarray:
+    z = logits / temperature
+    z = np.exp(z - z.max(axis=axis, keepdims=True))
+    return z / z.sum(axis=axis, keepdims=True)
+
+
+@dataclass(frozen=True, slots=True)
+class Placement:
+    """A distribution over Housekeep's pairs, rooms and receptacles: (P,), (R,), (Q,)."""
+
+    pairs: np.ndarray
+    rooms: np.ndarray
+    receptacles: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class PhraseMatch:
+    """Soft matches of N phrases: rooms (N, R), receptacles (N, Q), each row scaled by its
+    match weight in [0, 1]; is_object (N,) bool where a phrase names an object instead."""
+
+    rooms: np.ndarray
+    receptacles: np.ndarray
+    is_object: np.ndarray
+
+
+class Commonsense:
+    """Placement priors for any object name and soft room/receptacle matches for phrases."""
+
+    def __init__(
+        self,
+        table: PlacementTable,
+        embedder: MiniLMEmbedder,
+        misplaced_weight: float,
+        neighbours: int,
+        neighbour_temperature: float,
+        match_temperature: float,
+    ) -> None:
+        self.table = table
+        self.embedder = embedder
+        self.neighbours = neighbours
+        self.neighbour_temperature = neighbour_temperature
+        self.match_temperature = match_temperature
+        self.object_names = [normalize(o) for o in table.objects]
+        self.room_names = [normalize(r) for r in table.rooms]
+        self.receptacle_names = [normalize(q) for q in table.receptacles]
+        self._weights = table.weights(misplaced_weight)
+        self._pair_room = np.eye(len(table.rooms))[table.pairs[:, 0]]
+        self._pair_receptacle = np.eye(len(table.receptacles))[table.pairs[:, 1]]
+        self._objects = embedder.embed(self.object_names)
+        self._rooms = embedder.embed(self.room_names)
+        self._receptacles = embedder.embed(self.receptacle_names)
+
+    def vocabulary(self) -> list[str]:
+        """All names the table knows: objects, rooms, receptacles (normalized)."""
+        return self.object_names + self.room_names + self.receptacle_names
+
+    def placement(self, name: str, exclude: Collection[str] = ()) -> Placement:
+        """Where `name` is found, from its nearest Housekeep objects (none in `exclude`)."""
+        return self.placements(self.embedder.embed([normalize(name)]), exclude)[0]
+
+    def placements(self, vectors: np.ndarray, exclude: Collection[str] = ()) -> list[Placement]:
+        """Placement of each of (N, 384) embeddings."""
+        similarity = vectors @ self._objects.T
+        if exclude:
+            banned = [i for i, n in enumerate(self.object_names) if n in set(exclude)]
+            similarity[:, banned] = -np.inf
+        k = min(self.neighbours, similarity.shape[1])
+        nearest = np.argpartition(-similarity, k - 1, axis=1)[:, :k]
+        chosen = np.take_along_axis(similarity, nearest, axis=1)
+        mix = _softmax(chosen, self.neighbour_temperature)
+        pairs = np.einsum("nk,nkp->np", mix, self._weights[nearest])
+        totals = pairs.sum(axis=1, keepdims=True)
+        pairs = np.where(totals > 0, pairs / np.maximum(totals, 1e-12), 1.0 / pairs.shape[1])
+        return [Placement(p, p @ self._pair_room, p @ self._pair_receptacle) for p in pairs]
+
+    def match(self, vectors: np.ndarray) -> PhraseMatch:
+        """Soft room and receptacle matches of (N, 384) phrase embeddings."""
+        to_rooms = vectors @ self._rooms.T
+        to_receptacles = vectors @ self._receptacles.T
+        to_objects = vectors @ self._objects.T
+
+        def weighted(similarity: np.ndarray) -> np.ndarray:
+            best = similarity.max(axis=1, keepdims=True)
+            weight = np.clip((best - MATCH_FLOOR) / (MATCH_FULL - MATCH_FLOOR), 0.0, 1.0)
+            return _softmax(similarity, self.match_temperature) * weight
+
+        best_place = np.maximum(to_rooms.max(axis=1), to_receptacles.max(axis=1))
+        is_object = to_objects.max(axis=1) > best_place
+        return PhraseMatch(weighted(to_rooms), weighted(to_receptacles), is_object)

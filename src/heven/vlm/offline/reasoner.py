@@ -1,0 +1,194 @@
+"""The offline model's four operations, computed from embeddings and retrieved commonsense.
+
+score(): the logit of a candidate is
+    prior_weight * prior + context_weight * context + similarity_weight * similarity
+    + recall_weight * recall
+and the scores are a softmax of the logits over the candidates, where
+- prior: how plausible the rooms and receptacles the candidate's text names are for the
+  target (the retrieved placement distribution, relative to its most plausible entry),
+- context: the best overlap (cosine) between the placement of an object the candidate
+  lists and the target's placement (a wallet is left where keys are left),
+- similarity: cosine between the target's and the candidate's text embeddings,
+- recall: whether the candidate lists an object of the target's category (the SST holds a
+  previously seen instance), scaled down when it contradicts the query's attributes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from heven.core import TARGET_CATEGORIES
+from heven.vlm.config import OfflineConfig
+from heven.vlm.offline.commonsense import Commonsense
+from heven.vlm.offline.query import canonical, parse_query_text
+from heven.vlm.offline.vocabulary import SHADES, normalize, phrases
+
+MAX_CAPTION_ENTITIES = 4
+MAX_CAPTION_OBJECTS = 6
+#: A label's cosine similarity to the queried category maps to a category confidence that
+#: rises linearly from 0 at VERIFY_FLOOR to 1 at VERIFY_FULL.
+VERIFY_FLOOR = 0.5
+VERIFY_FULL = 0.85
+#: Factors on the verification confidence per queried attribute.
+ATTRIBUTE_MATCH, ATTRIBUTE_UNREAD, ATTRIBUTE_MISMATCH, DETAIL_MISMATCH = 1.0, 0.85, 0.2, 0.7
+
+
+@dataclass(frozen=True, slots=True)
+class CandidateEvidence:
+    """The four terms of a candidate's logit, each in [0, 1] (similarity in [-1, 1])."""
+
+    prior: float
+    context: float
+    similarity: float
+    recall: float
+
+
+def _attribute_words(value: str) -> set[str]:
+    return {w for w in normalize(value).split() if w not in SHADES}
+
+
+class OfflineReasoner:
+    """parse_query, score, verify and caption without a generative model."""
+
+    def __init__(self, commonsense: Commonsense, config: OfflineConfig) -> None:
+        self.commonsense = commonsense
+        self.config = config
+        self.known = frozenset(commonsense.object_names) | frozenset(TARGET_CATEGORIES)
+
+    def parse_query(self, query: str) -> tuple[str, dict[str, str]]:
+        return parse_query_text(query, self.known)
+
+    def evidence(
+        self, query: str, texts: Sequence[str], exclude: Collection[str] = ()
+    ) -> list[CandidateEvidence]:
+        """The logit terms of each candidate text; `exclude` holds Housekeep objects left out
+        of retrieval (for held-out evaluation)."""
+        category, attributes = self.parse_query(query)
+        lists = [phrases(text) for text in texts]
+        unique = list(dict.fromkeys([category] + [p for ps in lists for p in ps]))
+        vectors = self.commonsense.embedder.embed(unique)
+        row = {p: i for i, p in enumerate(unique)}
+        target_vector = vectors[0]
+        target = self.commonsense.placement(category, exclude)
+        match = self.commonsense.match(vectors)
+        member_places = self.commonsense.placements(vectors, exclude)
+        room_fit = match.rooms @ target.rooms / max(target.rooms.max(), 1e-12)
+        receptacle_fit = (
+            match.receptacles @ target.receptacles / max(target.receptacles.max(), 1e-12)
+        )
+        target_pairs = target.pairs / np.linalg.norm(target.pairs)
+        to_target = vectors @ target_vector
+        wanted = set().union(*(_attribute_words(v) for v in attributes.values()))
+        results = []
+        for text, listed in zip(texts, lists, strict=True):
+            idx = [row[p] for p in listed]
+            places = [i for i in idx if not match.is_object[i]]
+            objects = [i for i in idx if match.is_object[i]]
+            fits = [
+                max(fit[i] for i in places)
+                for fit, mass in ((room_fit, match.rooms), (receptacle_fit, match.receptacles))
+                if places and max(mass[i].sum() for i in places) > 0
+            ]
+            context = max(
+                (
+                    float(
+                        member_places[i].pairs
+                        @ target_pairs
+                        / np.linalg.norm(member_places[i].pairs)
+                    )
+                    for i in objects
+                    if unique[i] != category
+                ),
+                default=0.0,
+            )
+            mean = vectors[idx].mean(axis=0) if idx else np.zeros_like(target_vector)
+            similarity = float(mean @ target_vector / max(np.linalg.norm(mean), 1e-12))
+            recall = self._recall(category, listed, to_target[idx], text, wanted)
+            results.append(
+                CandidateEvidence(
+                    float(np.mean(fits)) if fits else 0.0, context, similarity, recall
+                )
+            )
+        return results
+
+    def _recall(
+        self, category: str, listed: list[str], similarity: np.ndarray, text: str, wanted: set[str]
+    ) -> float:
+        """1 when a listed phrase names the target category, scaled by attribute agreement."""
+        threshold = self.config.recall_similarity
+        named = [
+            1.0
+            if canonical(" ".join(p.split()[-2:]), self.known) == category
+            or canonical(p.split()[-1], self.known) == category
+            else float(np.clip((s - threshold) / (1.0 - threshold), 0.0, 1.0))
+            for p, s in zip(listed, similarity, strict=True)
+        ]
+        best = max(named, default=0.0)
+        if not wanted or best == 0.0:
+            return best
+        present = len(wanted & set(normalize(text).split())) / len(wanted)
+        return best * (0.6 + 0.4 * present)
+
+    def score(self, query: str, texts: Sequence[str], exclude: Collection[str] = ()) -> np.ndarray:
+        """Probabilities (N,) of finding the query's target in each candidate text."""
+        c = self.config
+        logits = np.array(
+            [
+                c.prior_weight * e.prior
+                + c.context_weight * e.context
+                + c.similarity_weight * e.similarity
+                + c.recall_weight * e.recall
+                for e in self.evidence(query, texts, exclude)
+            ]
+        )
+        z = np.exp((logits - logits.max()) / c.score_temperature)
+        return z / z.sum()
+
+    def verify(self, query: str, label: str, attributes: dict[str, str]) -> tuple[bool, float]:
+        """(is_target, confidence) that an object labelled `label` with the attributes the
+        detector read is the query's target; unread attributes lower confidence a little,
+        contradicting ones a lot."""
+        category, wanted = self.parse_query(query)
+        seen_category, seen = self.parse_query(label) if label.strip() else ("", {})
+        seen = {**seen, **{k: v for k, v in attributes.items() if isinstance(v, str) and v}}
+        if seen_category == category:
+            confidence = 1.0
+        else:
+            a, b = self.commonsense.embedder.embed([category, seen_category or "object"])
+            confidence = float(np.clip((a @ b - VERIFY_FLOOR) / (VERIFY_FULL - VERIFY_FLOOR), 0, 1))
+        for key, value in wanted.items():
+            if key not in seen:
+                confidence *= ATTRIBUTE_UNREAD
+            elif _attribute_words(value) & _attribute_words(seen[key]):
+                confidence *= ATTRIBUTE_MATCH
+            else:
+                confidence *= DETAIL_MISMATCH if key == "detail" else ATTRIBUTE_MISMATCH
+        return confidence >= self.config.verify_threshold, confidence
+
+    @staticmethod
+    def caption(children: Sequence[str]) -> str:
+        """A short deterministic summary: the children's key entities, then their objects."""
+        entities: list[str] = []
+        objects: list[str] = []
+        for child in children:
+            head, _, members = child.partition(":")
+            found = phrases(head)
+            if not members and len(found) > 1:
+                found, member_list = found[:1], found[1:]
+            else:
+                member_list = phrases(members)
+            entities += [p for p in found if p not in entities]
+            objects += [p for p in member_list if p not in objects and p not in entities]
+        if not entities:
+            return "empty"
+        text = ", ".join(entities[:MAX_CAPTION_ENTITIES])
+        if len(entities) > MAX_CAPTION_ENTITIES:
+            text += f" and {len(entities) - MAX_CAPTION_ENTITIES} more"
+        if objects:
+            text += " with " + ", ".join(objects[:MAX_CAPTION_OBJECTS])
+            if len(objects) > MAX_CAPTION_OBJECTS:
+                text += f" and {len(objects) - MAX_CAPTION_OBJECTS} more"
+        return text
