@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from heven.core import SIZE_CLASSES, InputError, motion_steps, size_class, wrap_angle
-from heven.world.navigation import NavGrid
+from heven.core.grid import FloorGrid
 from heven.world.scene import SmallObject
 
 END_REASONS = ("stop", "step_limit", "gave_up", "error")
@@ -108,7 +108,7 @@ def _as_trajectory(trajectory: np.ndarray) -> np.ndarray:
 
 
 def score_episode(
-    grid: NavGrid,
+    grid: FloorGrid,
     target: SmallObject,
     distractors: Sequence[SmallObject],
     trajectory: np.ndarray,
