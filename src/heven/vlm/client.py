@@ -131,18 +131,20 @@ class ChatVLM:
             remaining = deadline - spent
             if remaining < MIN_ATTEMPT_S:
                 break
+            timeout = min(self.config.attempt_timeout_s, remaining)
             started = time.monotonic()
             try:
-                answer = self.backend.complete(request, remaining)
+                answer = self.backend.complete(request, timeout)
             except BackendError as error:
-                spent += min(remaining, max(time.monotonic() - started, error.elapsed_s))
+                spent += min(timeout, max(time.monotonic() - started, error.elapsed_s))
                 reason, retryable = str(error), error.retryable
             else:
                 took = max(time.monotonic() - started, answer.latency_s)
                 input_tokens += answer.input_tokens
                 output_tokens += answer.output_tokens
-                if took > remaining:
-                    spent, reason, retryable = deadline, "timeout: answer after the deadline", False
+                if took > timeout:
+                    spent += timeout
+                    reason, retryable = "timeout: the answer came too late", True
                 else:
                     spent += took
                     try:

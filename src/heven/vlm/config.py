@@ -26,12 +26,14 @@ class ClientConfig:
     """Deadlines and retries around every call.
 
     deadline_s: a call's answer (or its failure) arrives within this many seconds, retries
-        included. max_attempts: attempts per call. Backoff before retry n (0-based) is
+        included. attempt_timeout_s: the longest one attempt may take. max_attempts: attempts
+        per call. Backoff before retry n (0-based) is
         min(backoff_max_s, backoff_base_s * 2**n) times a jitter factor in [0.5, 1.5) drawn
         from a Generator seeded with `seed`. image_detail: "low", "high" or "auto".
     """
 
     deadline_s: float = 30.0
+    attempt_timeout_s: float = 12.0
     max_attempts: int = 4
     backoff_base_s: float = 0.5
     backoff_max_s: float = 8.0
@@ -39,8 +41,10 @@ class ClientConfig:
     image_detail: str = "low"
 
     def __post_init__(self) -> None:
-        if self.deadline_s <= 0 or self.max_attempts < 1:
-            raise ConfigError("client: deadline_s must be > 0 and max_attempts >= 1")
+        if self.deadline_s <= 0 or self.attempt_timeout_s <= 0 or self.max_attempts < 1:
+            raise ConfigError(
+                "client: deadline_s and attempt_timeout_s must be > 0, max_attempts >= 1"
+            )
         if self.image_detail not in ("low", "high", "auto"):
             raise ConfigError(f"client: image_detail {self.image_detail!r} not low|high|auto")
 

@@ -25,7 +25,8 @@ def make_backend(name: str, config: VLMConfig) -> ChatBackend:
         from heven.vlm.replay import ReplayBackend
 
         inner = _leaf(config.replay.inner, "replay.inner")
-        return ReplayBackend(config.replay, lambda: make_backend(inner, config))
+        model = _model_name(inner, config)
+        return ReplayBackend(config.replay, model, lambda: make_backend(inner, config))
     if name == "faulty":
         from heven.vlm.faulty import FaultyBackend
 
@@ -34,6 +35,15 @@ def make_backend(name: str, config: VLMConfig) -> ChatBackend:
             raise ConfigError(f"faults.inner {inner!r} is not offline, openai or replay")
         return FaultyBackend(make_backend(inner, config), config.faults)
     raise ConfigError(f"unknown VLM backend {name!r} (known: {', '.join(BACKENDS)})")
+
+
+def _model_name(name: str, config: VLMConfig) -> str:
+    """The model name backend `name` answers with, known without building it."""
+    if name == "offline":
+        from heven.vlm.offline.backend import MODEL_NAME
+
+        return MODEL_NAME
+    return str(config.openai.resolved().model)
 
 
 def _leaf(name: str, field: str) -> str:

@@ -6,14 +6,125 @@ from __future__ import annotations
 import re
 
 COLORS = frozenset(
-    ["black", "white", "grey", "gray", "silver", "gold", "golden", "red", "pink", "orange", "yellow", "green", "blue", "navy", "purple", "violet", "brown", "beige", "tan", "cream", "khaki", "maroon", "teal", "turquoise", "cyan", "magenta", "dark", "light", "bright", "pale"]
+    [
+        "black",
+        "white",
+        "grey",
+        "gray",
+        "silver",
+        "gold",
+        "golden",
+        "red",
+        "pink",
+        "orange",
+        "yellow",
+        "green",
+        "blue",
+        "navy",
+        "purple",
+        "violet",
+        "brown",
+        "beige",
+        "tan",
+        "cream",
+        "khaki",
+        "maroon",
+        "teal",
+        "turquoise",
+        "cyan",
+        "magenta",
+        "dark",
+        "light",
+        "bright",
+        "pale",
+    ]
 )
 SHADES = frozenset({"dark", "light", "bright", "pale"})
 MATERIALS = frozenset(
-    ["leather", "metal", "metallic", "plastic", "wooden", "wood", "fabric", "cloth", "cotton", "wool", "woolen", "canvas", "denim", "nylon", "paper", "cardboard", "glass", "ceramic", "rubber", "steel", "aluminium", "aluminum", "suede", "silk", "straw", "velvet"]
+    [
+        "leather",
+        "metal",
+        "metallic",
+        "plastic",
+        "wooden",
+        "wood",
+        "fabric",
+        "cloth",
+        "cotton",
+        "wool",
+        "woolen",
+        "canvas",
+        "denim",
+        "nylon",
+        "paper",
+        "cardboard",
+        "glass",
+        "ceramic",
+        "rubber",
+        "steel",
+        "aluminium",
+        "aluminum",
+        "suede",
+        "silk",
+        "straw",
+        "velvet",
+    ]
 )
 FILLER = frozenset(
-    ["a", "an", "the", "my", "our", "your", "his", "her", "their", "its", "this", "that", "these", "those", "please", "find", "where", "is", "are", "was", "were", "can", "could", "you", "i", "me", "we", "look", "looking", "for", "search", "searching", "locate", "get", "bring", "show", "help", "lost", "left", "have", "has", "put", "some", "one", "pair", "of", "to", "go", "see", "seen", "it", "up"]
+    [
+        "a",
+        "an",
+        "the",
+        "my",
+        "our",
+        "your",
+        "his",
+        "her",
+        "their",
+        "its",
+        "this",
+        "that",
+        "these",
+        "those",
+        "please",
+        "find",
+        "where",
+        "is",
+        "are",
+        "was",
+        "were",
+        "can",
+        "could",
+        "you",
+        "i",
+        "me",
+        "we",
+        "look",
+        "looking",
+        "for",
+        "search",
+        "searching",
+        "locate",
+        "get",
+        "bring",
+        "show",
+        "help",
+        "lost",
+        "left",
+        "have",
+        "has",
+        "put",
+        "some",
+        "one",
+        "pair",
+        "of",
+        "to",
+        "go",
+        "see",
+        "seen",
+        "it",
+        "up",
+    ]
 )
 #: Spellings of a category mapped to the benchmark's name for it (plain English synonyms).
 SYNONYMS: dict[str, str] = {
@@ -38,7 +149,23 @@ SYNONYMS: dict[str, str] = {
     "cap": "hat",
 }
 #: Words that end the head noun phrase of a query and start its detail or location.
-CLAUSE_WORDS = frozenset(["with", "that", "which", "who", "having", "without", "on", "in", "near", "under", "by", "at", "from"])
+CLAUSE_WORDS = frozenset(
+    [
+        "with",
+        "that",
+        "which",
+        "who",
+        "having",
+        "without",
+        "on",
+        "in",
+        "near",
+        "under",
+        "by",
+        "at",
+        "from",
+    ]
+)
 DETAIL_WORDS = frozenset({"with", "having", "without", "that", "which"})
 
 _PHRASE_SPLIT = re.compile(r"\s*(?:[,;:.()\[\]\n|/]|\band\b|\bwith\b|\bon\b|\bof\b)\s*")
