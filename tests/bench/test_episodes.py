@@ -174,3 +174,17 @@ def test_bad_episode_files_name_line_and_field(two_rooms, tmp_path, edit, where)
 def test_missing_episode_file_is_a_format_error(tmp_path):
     with pytest.raises(SceneFormatError, match="file"):
         load_episodes(tmp_path / "absent.jsonl")
+
+
+def test_episodes_of_a_generated_home_single_out_one_of_five_instances():
+    from heven.world.generation import generate_scene
+
+    scene = generate_scene("multi-room", 0)
+    episodes = generate_episodes([scene], per_scene=30, seed=0)
+    assert len(episodes) == 30
+    assert len(episodes.skipped) < 10  # a few lie in the middle of beds and sofas
+    for episode in episodes:
+        target, others = target_and_distractors(scene, episode)
+        assert len(others) == 4
+        said = {k: v for k, v in target.attributes.items() if v in episode.query}
+        assert all(any(o.attributes.get(k) != v for k, v in said.items()) for o in others)
