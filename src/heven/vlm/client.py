@@ -115,13 +115,18 @@ class ChatVLM:
         delay = min(config.backoff_max_s, config.backoff_base_s * 2.0**attempt)
         return delay * (0.5 + float(self._rng.random()))
 
+    def _took(self, started: float, reported_s: float) -> float:
+        if self.backend.realtime:
+            return max(time.monotonic() - started, reported_s)
+        return reported_s
+
     def _call(
         self, request: ChatRequest, read: Callable[[dict[str, Any]], T]
     ) -> tuple[T | None, Usage, str | None]:
         """(value, usage, None) on success, (None, usage, reason) once attempts or time run out.
 
-        Time spent is the larger of wall time and the time a backend reports (simulated
-        backends report modelled seconds), so the deadline holds on both clocks.
+        Time spent is what the backend reports (modelled seconds for the offline model, the
+        recorded seconds for a replay), and for a realtime backend at least the wall time.
         """
         deadline = self.config.deadline_s
         spent, input_tokens, output_tokens = 0.0, 0, 0
@@ -136,10 +141,10 @@ class ChatVLM:
             try:
                 answer = self.backend.complete(request, timeout)
             except BackendError as error:
-                spent += min(timeout, max(time.monotonic() - started, error.elapsed_s))
+                spent += min(timeout, self._took(started, error.elapsed_s))
                 reason, retryable = str(error), error.retryable
             else:
-                took = max(time.monotonic() - started, answer.latency_s)
+                took = self._took(started, answer.latency_s)
                 input_tokens += answer.input_tokens
                 output_tokens += answer.output_tokens
                 if took > timeout:
