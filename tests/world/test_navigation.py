@@ -1,8 +1,11 @@
+import functools
 import itertools
 import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from heven.core import InputError
 from heven.world.navigation import NavGrid, NavGridConfig, path_length
@@ -160,3 +163,31 @@ def test_bad_grid_parameters_raise_input_errors():
         NavGridConfig(resolution=0.0)
     with pytest.raises(InputError):
         NavGrid(np.ones(5, bool), (0, 0), RES)
+
+
+@functools.cache
+def split_room_grid() -> NavGrid:
+    """A 6 m x 4 m room split by a wall from the south side up to y = 3."""
+    room = {"id": "room", "type": "office", "polygon": [[0, 0], [6, 0], [6, 4], [0, 4]]}
+    wall = {"id": "split", "a": [3, 0], "b": [3, 3], "thickness": 0.1}
+    return NavGrid.from_scene(parse_scene({"id": "split", "rooms": [room], "walls": [wall]}))
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(0.1, 5.9), y=st.floats(0.1, 3.9))
+def test_geodesic_is_never_shorter_than_the_straight_line(x, y):
+    grid = split_room_grid()
+    goal_xy = np.array([1.0, 1.0])
+    goal = grid.success_region(goal_xy, 0.5)
+    geodesic = grid.geodesic_distance((x, y), goal)
+    straight = max(0.0, math.dist((x, y), goal_xy) - 0.5)
+    assert math.isfinite(geodesic) == grid.reachable((x, y), (1.0, 1.0))
+    # grid slack: the region's staircase edge and the query's own cell, half a diagonal each
+    slack = math.sqrt(2) * RES
+    if math.isfinite(geodesic):
+        assert geodesic >= straight - slack
+        if x > 3.3 and y < 2.5:  # behind the wall: the detour through the gap at y > 3
+            assert (
+                geodesic
+                >= math.dist((x, y), (3.0, 3.25)) + math.dist((3.0, 3.25), goal_xy) - 0.5 - slack
+            )
