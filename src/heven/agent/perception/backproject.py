@@ -1,0 +1,139 @@
+"""From a detection's mask to world points, and from points to a robust oriented 3D box.
+
+Back-projection: pixel (u, v) with z-depth d is the camera-frame point
+((u - cx) d / fx, (v - cy) d / fy, d) (x right, y down, z forward), mapped to the world by the
+frame's `world_from_camera`. Pixels without a depth reading (NaN, 0 or inf) are dropped.
+
+Box estimation (`estimate_box`), robust to mask bleeding onto the background and to stray
+depth readings, as ConceptGraphs does with DBSCAN:
+1. outlier filter: points are linked when closer than `eps` (the larger of `cluster_eps` and
+   `cluster_eps_spacing` times the median nearest-neighbour spacing, so that a sparse far
+   view still forms one cluster); the largest connected cluster is kept. That is DBSCAN with
+   min_samples = 1, the setting in which its clusters are exactly these components;
+2. yaw: the minimum-area rectangle of the kept points' footprint (shapely's oriented
+   envelope), folded into [-pi/4, pi/4) so that a box's yaw is unique;
+3. extent: the `lower_percentile` / `upper_percentile` bounds of the points along the box's
+   axes and z, at least `min_extent` on each axis.
+A partial view gives a partial box: only what was seen is bounded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from heven.core import Box3D, CameraIntrinsics, InputError
+
+
+@dataclass(frozen=True, slots=True)
+class BoxEstimateConfig:
+    """Parameters of `estimate_box` (metres, percent).
+
+    cluster_eps: smallest link distance of the outlier filter.
+    cluster_eps_spacing: link distance as a multiple of the median nearest-neighbour spacing.
+    lower_percentile / upper_percentile: the bounds kept along each axis.
+    min_extent: smallest box side (a flat or single-pixel object still has a volume).
+    min_points: fewer points after filtering give no box.
+    """
+
+    cluster_eps: float = 0.05
+    cluster_eps_spacing: float = 2.5
+    lower_percentile: float = 2.0
+    upper_percentile: float = 98.0
+    min_extent: float = 0.02
+    min_points: int = 2
+
+    def __post_init__(self) -> None:
+        if self.cluster_eps <= 0 or self.cluster_eps_spacing <= 0 or self.min_extent <= 0:
+            raise InputError(f"box estimation distances must be positive: {self}")
+        if not 0.0 <= self.lower_percentile < self.upper_percentile <= 100.0:
+            raise InputError(f"box percentiles need 0 <= lower < upper <= 100: {self}")
+        if self.min_points < 1:
+            raise InputError(f"box estimation needs min_points >= 1, got {self.min_points}")
+
+
+def backproject(
+    mask: np.ndarray,
+    depth: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    world_from_camera: np.ndarray,
+) -> np.ndarray:
+    """World points (N, 3) of the masked pixels with a valid depth.
+
+    mask: (H, W) bool; depth: (H, W) metres along the optical axis; world_from_camera: (4, 4).
+    """
+    if mask.shape != depth.shape:
+        raise InputError(f"mask {mask.shape} and depth {depth.shape} differ in shape")
+    rows, cols = np.nonzero(mask)
+    z = depth[rows, cols].astype(float)
+    valid = np.isfinite(z) & (z > 0.0)
+    rows, cols, z = rows[valid], cols[valid], z[valid]
+    camera = np.column_stack(
+        [(cols - intrinsics.cx) * z / intrinsics.fx, (rows - intrinsics.cy) * z / intrinsics.fy, z]
+    )
+    return camera @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
+
+
+def largest_cluster(points: np.ndarray, config: BoxEstimateConfig) -> np.ndarray:
+    """The points (M, 3) of the largest eps-connected cluster of `points` (N, 3)."""
+    if len(points) < 3:
+        return points
+    tree = cKDTree(points)
+    spacing, _ = tree.query(points, k=2)
+    eps = max(config.cluster_eps, config.cluster_eps_spacing * float(np.median(spacing[:, 1])))
+    pairs = tree.query_pairs(eps, output_type="ndarray")
+    n = len(points)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    return points[labels == np.bincount(labels).argmax()]
+
+
+def footprint_yaw(points_xy: np.ndarray) -> float:
+    """Yaw of the minimum-area rectangle around (N, 2) points, in [-pi/4, pi/4)."""
+    envelope = shapely.oriented_envelope(shapely.MultiPoint(points_xy))
+    if not isinstance(envelope, shapely.Polygon):  # collinear or single point
+        coords = np.asarray(envelope.coords)
+        if len(coords) < 2:
+            return 0.0
+        edge = coords[-1] - coords[0]
+    else:
+        corners = np.asarray(envelope.exterior.coords)
+        edge = corners[1] - corners[0]
+    yaw = math.atan2(edge[1], edge[0])
+    return (yaw + math.pi / 4.0) % (math.pi / 2.0) - math.pi / 4.0
+
+
+def fit_box(points: np.ndarray, config: BoxEstimateConfig | None = None) -> Box3D | None:
+    """The oriented box of world points (N, 3) by footprint yaw and percentile bounds (steps 2
+    and 3 of the module docstring, no outlier filter), or None for fewer than min_points."""
+    config = config or BoxEstimateConfig()
+    if len(points) < config.min_points:
+        return None
+    yaw = footprint_yaw(points[:, :2])
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = np.column_stack(
+        [points[:, 0] * c + points[:, 1] * s, -points[:, 0] * s + points[:, 1] * c, points[:, 2]]
+    )
+    low, high = np.percentile(local, [config.lower_percentile, config.upper_percentile], axis=0)
+    size = np.maximum(high - low, config.min_extent)
+    mid = (low + high) / 2.0
+    center = (mid[0] * c - mid[1] * s, mid[0] * s + mid[1] * c, mid[2])
+    return Box3D(
+        tuple(float(v) for v in center),
+        tuple(float(v) for v in size),
+        yaw,  # type: ignore[arg-type]
+    )
+
+
+def estimate_box(points: np.ndarray, config: BoxEstimateConfig | None = None) -> Box3D | None:
+    """A robust oriented box around world points (N, 3), or None if too few survive filtering."""
+    config = config or BoxEstimateConfig()
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    points = largest_cluster(points[np.all(np.isfinite(points), axis=1)], config)
+    return fit_box(points, config)

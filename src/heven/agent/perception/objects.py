@@ -1,0 +1,484 @@
+"""Multi-view fusion of detections into a map of 3D objects (ConceptGraphs-style).
+
+For each observation, every detection is back-projected into world points, filtered and boxed
+(`backproject`), embedded (`embedding`), then associated with the map object that maximises
+
+    similarity = spatial_weight * spatial + feature_weight * feature
+
+where `spatial` is the fraction of the detection's points lying within `overlap_radius` of the
+object's points and `feature` the cosine similarity of the detection's embedding with the
+object's mean embedding. If the best similarity reaches `association_threshold` (and spatial
+overlap is at least `min_spatial`) the detection is fused into that object, else it starts a
+new one. After each observation, objects touched by it are merged with any other object whose
+box overlaps theirs by `merge_overlap` of the smaller volume and whose features agree by
+`merge_similarity` (two partial views of one sofa become one object; a book on a shelf stays a
+book and a shelf because their features disagree). An object enters `objects()` only after
+`min_detections` views.
+
+Each object keeps label votes and attribute votes (summed detection scores), a box fitted to
+its voxel-downsampled points, its mean feature, its number of views and a confidence (mean
+score times the share of votes for its label). Bad inputs are skipped and counted in `stats`:
+empty masks, masks of the wrong shape, masks with no valid depth, detections with too few
+points, frames with a non-finite pose, and frames whose pose jumps more than `max_pose_jump`
+from the previous one (odometry failure: the detections would be misplaced).
+
+Files: `save(path)` writes `path` (JSON, format "heven-object-map", version 1) and the arrays
+(features, points) beside it in `path.with_suffix(".npz")`, both atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import math
+import os
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from heven.agent.perception.backproject import (
+    BoxEstimateConfig,
+    backproject,
+    fit_box,
+    largest_cluster,
+)
+from heven.agent.perception.boxes import overlap_ratio
+from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
+from heven.core import Box3D, Detection, Frame, InputError, Observation
+from heven.core.io import write_bytes_atomic
+
+log = logging.getLogger(__name__)
+
+MAP_FORMAT = "heven-object-map"
+MAP_VERSION = 1
+
+
+@dataclass(frozen=True, slots=True)
+class FusionConfig:
+    """Association, merging and bookkeeping of the object map (metres unless stated).
+
+    voxel_size: points kept per object are averaged per voxel of this side.
+    max_points_per_detection: larger masks are subsampled evenly to this many pixels.
+    overlap_radius: a detection point counts as overlapping an object within this distance.
+    spatial_weight / feature_weight / association_threshold / min_spatial: the association
+        rule of the module docstring.
+    merge_overlap: box intersection over the smaller volume for two objects to merge.
+    merge_similarity: cosine similarity of features for two objects to merge.
+    min_detections: views an object needs before it is reported.
+    max_pose_jump: a frame whose pose moved more than this since the previous observation is
+        not fused (the jump is counted).
+    """
+
+    box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
+    voxel_size: float = 0.04
+    max_points_per_detection: int = 1500
+    overlap_radius: float = 0.08
+    spatial_weight: float = 1.0
+    feature_weight: float = 1.0
+    association_threshold: float = 1.4
+    min_spatial: float = 0.2
+    merge_overlap: float = 0.5
+    merge_similarity: float = 0.7
+    min_detections: int = 2
+    max_pose_jump: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive = (self.voxel_size, self.overlap_radius, self.max_pose_jump)
+        if min(positive) <= 0 or self.max_points_per_detection < 1 or self.min_detections < 1:
+            raise InputError(f"fusion sizes, radii and counts must be positive: {self}")
+        if not 0.0 <= self.merge_overlap <= 1.0 or not 0.0 <= self.min_spatial <= 1.0:
+            raise InputError(f"merge_overlap and min_spatial must lie in [0, 1]: {self}")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> FusionConfig:
+        """The inverse of `dataclasses.asdict`; InputError on unknown fields."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise InputError(f"unknown fusion config field {unknown[0]!r}")
+        values = dict(data)
+        if "box" in values:
+            values["box"] = BoxEstimateConfig(**values["box"])
+        return cls(**values)
+
+
+@dataclass
+class FusionStats:
+    """Counters of what `ObjectMap.integrate` did and what it skipped."""
+
+    frames: int = 0
+    detections: int = 0
+    fused: int = 0
+    created: int = 0
+    merged: int = 0
+    empty_masks: int = 0
+    bad_masks: int = 0
+    no_depth: int = 0
+    too_few_points: int = 0
+    bad_poses: int = 0
+    pose_jumps: int = 0
+
+
+def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+    """Mean point per occupied voxel of side `voxel`: (N, 3) -> (M, 3) float32, M <= N."""
+    if len(points) == 0:
+        return np.zeros((0, 3), np.float32)
+    keys = np.floor(points / voxel).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    sums = np.zeros((len(counts), 3))
+    np.add.at(sums, inverse, points)
+    return (sums / counts[:, None]).astype(np.float32)
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    norm = float(np.linalg.norm(vector))
+    return vector / norm if norm > 0.0 else vector
+
+
+@dataclass
+class MapObject:
+    """One fused object.
+
+    label_votes: summed detection score per label; attribute_votes: per attribute key, summed
+    score per value. feature_sum: (D,) sum of the views' unit features. points: (M, 3) float32
+    voxel-downsampled world points seen of it. box: fitted to `points`.
+    """
+
+    id: int
+    box: Box3D
+    points: np.ndarray
+    feature_sum: np.ndarray
+    label_votes: dict[str, float] = field(default_factory=dict)
+    attribute_votes: dict[str, dict[str, float]] = field(default_factory=dict)
+    n_views: int = 0
+    score_sum: float = 0.0
+
+    @property
+    def label(self) -> str:
+        """The label with the most votes (ties: alphabetical)."""
+        return min(self.label_votes, key=lambda lab: (-self.label_votes[lab], lab))
+
+    @property
+    def attributes(self) -> dict[str, str]:
+        """Per attribute key, the value with the most votes."""
+        return {
+            key: min(votes, key=lambda v: (-votes[v], v))
+            for key, votes in sorted(self.attribute_votes.items())
+        }
+
+    @property
+    def feature(self) -> np.ndarray:
+        """(D,) float32 unit mean feature of the views."""
+        return _unit(self.feature_sum).astype(np.float32)
+
+    @property
+    def confidence(self) -> float:
+        """Mean detection score times the share of votes that went to `label`, in [0, 1]."""
+        total = sum(self.label_votes.values())
+        if self.n_views == 0 or total <= 0.0:
+            return 0.0
+        return (self.score_sum / self.n_views) * (self.label_votes[self.label] / total)
+
+    def add_votes(self, label: str, attributes: dict[str, str], score: float) -> None:
+        self.label_votes[label] = self.label_votes.get(label, 0.0) + score
+        for key, value in attributes.items():
+            votes = self.attribute_votes.setdefault(key, {})
+            votes[value] = votes.get(value, 0.0) + score
+        self.n_views += 1
+        self.score_sum += score
+
+    def absorb(self, other: MapObject) -> None:
+        """Take over `other`'s votes, views and feature (points are combined by the map)."""
+        for label, votes in other.label_votes.items():
+            self.label_votes[label] = self.label_votes.get(label, 0.0) + votes
+        for key, values in other.attribute_votes.items():
+            mine = self.attribute_votes.setdefault(key, {})
+            for value, votes in values.items():
+                mine[value] = mine.get(value, 0.0) + votes
+        self.n_views += other.n_views
+        self.score_sum += other.score_sum
+        self.feature_sum = self.feature_sum + other.feature_sum
+
+
+@dataclass(frozen=True, slots=True)
+class _Seen:
+    """A usable detection of the current frame: its filtered points, box and unit feature."""
+
+    detection: Detection
+    points: np.ndarray
+    box: Box3D
+    feature: np.ndarray
+
+
+class ObjectMap:
+    """The fused 3D objects of everything observed so far.
+
+    embedder: features of detections; default the offline text embedder of descriptions
+    (loaded on first use, so loading a saved map does not load the model).
+    """
+
+    def __init__(
+        self, config: FusionConfig | None = None, embedder: DetectionEmbedder | None = None
+    ) -> None:
+        self.config = config or FusionConfig()
+        self.stats = FusionStats()
+        self._embedder = embedder
+        self._objects: dict[int, MapObject] = {}
+        self._trees: dict[int, cKDTree] = {}  # per object id, built on demand
+        self._bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # per object id, (3,) x 2
+        self._next_id = 1
+        self._last_xy: tuple[float, float] | None = None
+
+    # ------------------------------------------------------------------ queries
+
+    def objects(self) -> list[MapObject]:
+        """Objects seen at least `min_detections` times, by id."""
+        return [o for o in self.all_objects() if o.n_views >= self.config.min_detections]
+
+    def all_objects(self) -> list[MapObject]:
+        """Every object, including those seen fewer than `min_detections` times, by id."""
+        return [self._objects[i] for i in sorted(self._objects)]
+
+    def __len__(self) -> int:
+        return len(self.objects())
+
+    # ------------------------------------------------------------------ integration
+
+    def integrate(self, observation: Observation) -> None:
+        """Fuse one observation's detections into the map (see the module docstring)."""
+        self.stats.frames += 1
+        frame = observation.frame
+        if not self._pose_ok(observation):
+            return
+        self.stats.detections += len(observation.detections)
+        seen = self._prepare(frame, observation.detections)
+        touched = {self._associate(item) for item in seen}
+        self._merge(touched)
+
+    def _pose_ok(self, observation: Observation) -> bool:
+        pose, transform = observation.pose, np.asarray(observation.frame.world_from_camera)
+        finite = all(math.isfinite(v) for v in (pose.x, pose.y, pose.yaw))
+        if not finite or transform.shape != (4, 4) or not np.all(np.isfinite(transform)):
+            self.stats.bad_poses += 1
+            log.debug("frame at t=%.2f skipped: non-finite pose", observation.time)
+            return False
+        last, self._last_xy = self._last_xy, (pose.x, pose.y)
+        if last is not None and math.dist(last, self._last_xy) > self.config.max_pose_jump:
+            self.stats.pose_jumps += 1
+            log.debug("frame at t=%.2f skipped: pose jumped", observation.time)
+            return False
+        return True
+
+    def _usable_points(self, frame: Frame, detection: Detection) -> np.ndarray | None:
+        mask = np.asarray(detection.mask)
+        if mask.shape != frame.depth.shape:
+            self.stats.bad_masks += 1
+            return None
+        if not mask.any():
+            self.stats.empty_masks += 1
+            return None
+        rows, cols = np.nonzero(mask)
+        stride = math.ceil(len(rows) / self.config.max_points_per_detection)
+        if stride > 1:
+            mask = np.zeros_like(mask, dtype=bool)
+            mask[rows[::stride], cols[::stride]] = True
+        points = backproject(mask, frame.depth, frame.intrinsics, frame.world_from_camera)
+        if len(points) == 0:
+            self.stats.no_depth += 1
+            return None
+        points = largest_cluster(points, self.config.box)
+        if len(points) < self.config.box.min_points:
+            self.stats.too_few_points += 1
+            return None
+        return points
+
+    def _prepare(self, frame: Frame, detections: tuple[Detection, ...]) -> list[_Seen]:
+        usable = []
+        for detection in detections:
+            points = self._usable_points(frame, detection)
+            if points is not None:
+                box = fit_box(points, self.config.box)
+                usable.append((detection, voxel_downsample(points, self.config.voxel_size), box))
+        if not usable:
+            return []
+        features = self._feature_model().embed_detections(frame, [u[0] for u in usable])
+        return [
+            _Seen(det, pts, box, _unit(np.asarray(feat, dtype=np.float32)))
+            for (det, pts, box), feat in zip(usable, features, strict=True)
+        ]
+
+    def _feature_model(self) -> DetectionEmbedder:
+        if self._embedder is None:
+            self._embedder = DescriptionEmbedder()
+        return self._embedder
+
+    def _spatial(self, points: np.ndarray, obj: MapObject) -> float:
+        """Fraction of `points` (N, 3) within overlap_radius of the object's points."""
+        tree = self._trees.get(obj.id)
+        if tree is None:
+            tree = self._trees[obj.id] = cKDTree(obj.points)
+        distances, _ = tree.query(points, k=1, distance_upper_bound=self.config.overlap_radius)
+        return float(np.mean(np.isfinite(distances)))
+
+    def _near(self, points: np.ndarray, margin: float) -> list[MapObject]:
+        """Objects whose points' axis-aligned bounds come within `margin` of those of `points`."""
+        low, high = points.min(axis=0) - margin, points.max(axis=0) + margin
+        near = []
+        for obj in self._objects.values():
+            bounds = self._bounds.get(obj.id)
+            if bounds is None:
+                bounds = self._bounds[obj.id] = (obj.points.min(axis=0), obj.points.max(axis=0))
+            if np.all(bounds[0] <= high) and np.all(bounds[1] >= low):
+                near.append(obj)
+        return near
+
+    def _associate(self, seen: _Seen) -> int:
+        cfg = self.config
+        best, best_score = None, -math.inf
+        for obj in self._near(seen.points, cfg.overlap_radius):
+            spatial = self._spatial(seen.points, obj)
+            if spatial < cfg.min_spatial:
+                continue
+            feature = float(seen.feature @ obj.feature)
+            score = cfg.spatial_weight * spatial + cfg.feature_weight * feature
+            if score > best_score:
+                best, best_score = obj, score
+        detection = seen.detection
+        if best is None or best_score < cfg.association_threshold:
+            best = MapObject(
+                id=self._next_id,
+                box=seen.box,
+                points=seen.points,
+                feature_sum=np.zeros_like(seen.feature),
+            )
+            self._objects[best.id] = best
+            self._next_id += 1
+            self.stats.created += 1
+        else:
+            self._set_points(best, np.vstack([best.points, seen.points]))
+            self.stats.fused += 1
+        best.feature_sum = best.feature_sum + seen.feature
+        best.add_votes(detection.label, dict(detection.attributes), float(detection.score))
+        return best.id
+
+    def _set_points(self, obj: MapObject, points: np.ndarray) -> None:
+        obj.points = voxel_downsample(points, self.config.voxel_size)
+        obj.box = fit_box(obj.points, self.config.box) or obj.box
+        self._forget_index(obj.id)
+
+    def _forget_index(self, object_id: int) -> None:
+        self._trees.pop(object_id, None)
+        self._bounds.pop(object_id, None)
+
+    def _merge(self, touched: set[int]) -> None:
+        """Merge each touched object with overlapping objects whose features agree."""
+        cfg = self.config
+        pending = sorted(touched)
+        while pending:
+            obj = self._objects.get(pending.pop())
+            if obj is None:
+                continue
+            for other in self._near(obj.points, 0.0):
+                if other.id == obj.id:
+                    continue
+                agree = float(obj.feature @ other.feature) >= cfg.merge_similarity
+                if agree and overlap_ratio(obj.box, other.box) >= cfg.merge_overlap:
+                    keep, gone = (obj, other) if obj.id < other.id else (other, obj)
+                    keep.absorb(gone)
+                    self._set_points(keep, np.vstack([keep.points, gone.points]))
+                    del self._objects[gone.id]
+                    self._forget_index(gone.id)
+                    self.stats.merged += 1
+                    pending.append(keep.id)
+                    break
+
+    # ------------------------------------------------------------------ persistence
+
+    def _serialize(self) -> tuple[bytes, bytes]:
+        """The JSON document and the npz arrays of the whole map."""
+        objects = self.all_objects()
+        counts = [len(o.points) for o in objects]
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        dim = len(objects[0].feature_sum) if objects else 0
+        arrays = {
+            "feature_sums": np.array([o.feature_sum for o in objects], np.float32).reshape(-1, dim),
+            "points": np.vstack([o.points for o in objects] or [np.zeros((0, 3))]).astype(
+                np.float32
+            ),
+            "point_offsets": offsets,
+        }
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)
+        document = {
+            "format": MAP_FORMAT,
+            "version": MAP_VERSION,
+            "config": asdict(self.config),
+            "stats": asdict(self.stats),
+            "next_id": self._next_id,
+            "objects": [
+                {
+                    "id": o.id,
+                    "label": o.label,
+                    "box": o.box.to_dict(),
+                    "n_views": o.n_views,
+                    "score_sum": o.score_sum,
+                    "confidence": o.confidence,
+                    "label_votes": o.label_votes,
+                    "attribute_votes": o.attribute_votes,
+                }
+                for o in objects
+            ],
+        }
+        return (json.dumps(document, indent=1) + "\n").encode("utf-8"), buffer.getvalue()
+
+    def size_bytes(self) -> int:
+        """Bytes the map takes on disk (JSON plus compressed arrays)."""
+        document, arrays = self._serialize()
+        return len(document) + len(arrays)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the map to `path` (JSON) and `path` with suffix .npz, atomically."""
+        path = Path(path)
+        document, arrays = self._serialize()
+        write_bytes_atomic(path.with_suffix(".npz"), arrays)
+        write_bytes_atomic(path, document)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, embedder: DetectionEmbedder | None = None) -> ObjectMap:
+        """Read a map written by `save`; InputError naming the file and the problem."""
+        path = Path(path)
+        try:
+            document = json.loads(path.read_text(encoding="utf-8"))
+            with np.load(path.with_suffix(".npz")) as npz:
+                arrays = {name: npz[name] for name in npz.files}
+        except (OSError, ValueError) as err:
+            raise InputError(f"{path}: cannot read object map: {err}") from None
+        if not isinstance(document, dict) or document.get("format") != MAP_FORMAT:
+            raise InputError(f"{path}: format: not a {MAP_FORMAT} file")
+        if document.get("version") != MAP_VERSION:
+            raise InputError(f"{path}: version: {document.get('version')!r} is not {MAP_VERSION}")
+        try:
+            result = cls(FusionConfig.from_dict(document["config"]), embedder)
+            result.stats = FusionStats(**document["stats"])
+            result._next_id = int(document["next_id"])
+            offsets = arrays["point_offsets"]
+            for index, entry in enumerate(document["objects"]):
+                box = entry["box"]
+                obj = MapObject(
+                    id=int(entry["id"]),
+                    box=Box3D(tuple(box["center"]), tuple(box["size"]), float(box["yaw"])),
+                    points=arrays["points"][offsets[index] : offsets[index + 1]],
+                    feature_sum=arrays["feature_sums"][index],
+                    label_votes={k: float(v) for k, v in entry["label_votes"].items()},
+                    attribute_votes=entry["attribute_votes"],
+                    n_views=int(entry["n_views"]),
+                    score_sum=float(entry["score_sum"]),
+                )
+                result._objects[obj.id] = obj
+        except (KeyError, TypeError, IndexError) as err:
+            raise InputError(f"{path}: malformed object map: {err!r}") from None
+        return result
