@@ -108,16 +108,19 @@ def _scenes_validate(args: argparse.Namespace) -> int:
     from heven.world.scene import load_scene
     from heven.world.validate import validate_scene
 
-    results = {}
-    for path in args.scenes:
-        problems = validate_scene(load_scene(path))
-        results[str(path)] = [p.to_dict() for p in problems]
-    bad = {path: problems for path, problems in results.items() if problems}
+    results = {str(path): validate_scene(load_scene(path)) for path in args.scenes}
     lines = [
-        f"{path}: {p['check']}: {p['element']}: {p['message']}" for path in bad for p in bad[path]
+        f"{path}: {p.severity}: {p.check}: {p.element}: {p.message}"
+        for path, problems in results.items()
+        for p in problems
     ]
+    bad = [path for path, problems in results.items() if any(p.is_error for p in problems)]
     lines.append(f"{len(results) - len(bad)} of {len(results)} scenes valid")
-    _emit(args, {"scenes": results, "valid": len(results) - len(bad)}, "\n".join(lines))
+    payload = {
+        "scenes": {path: [p.to_dict() for p in problems] for path, problems in results.items()},
+        "valid": len(results) - len(bad),
+    }
+    _emit(args, payload, "\n".join(lines))
     return 1 if bad else 0
 
 
@@ -133,8 +136,9 @@ def _episodes_generate(args: argparse.Namespace) -> int:
     save_episodes(episodes, args.out)
     _emit(
         args,
-        {"episodes": len(episodes), "out": str(args.out)},
-        f"wrote {len(episodes)} episodes from {len(scenes)} scenes to {args.out}",
+        {"episodes": len(episodes), "skipped": len(episodes.skipped), "out": str(args.out)},
+        f"wrote {len(episodes)} episodes from {len(scenes)} scenes to {args.out} "
+        f"({len(episodes.skipped)} targets skipped: no reachable floor within the success radius)",
     )
     return 0
 
