@@ -273,6 +273,25 @@ def _draw_trajectory(ax: Axes, path: np.ndarray, config: RenderConfig) -> list:
 def _draw_highlight(ax: Axes, center_xy, config: RenderConfig) -> list:
     style = {"fill": False, "edgecolor": "#d01010", "linestyle": "--", "linewidth": 1.5}
     ax.add_patch(Circle(center_xy, config.highlight_radius, zorder=9, **style))
-    ax.scatter(*center_xy, s=160, marker="*", color="#d01010", edgecolor="black", zorder=10)
+    ax.scatter(
+        *center_xy,
+        s=260,
+        marker="o",
+        facecolors="none",
+        edgecolors="#d01010",
+        linewidths=2.2,
+        zorder=10,
+    )
     label = f"target, {config.highlight_radius:g} m radius"
-    return [_marker_handle("*", "#d01010", label, size=11)]
+    handle = Line2D(
+        [],
+        [],
+        linestyle="none",
+        marker="o",
+        markersize=12,
+        markerfacecolor="none",
+        markeredgecolor="#d01010",
+        markeredgewidth=2.0,
+        label=label,
+    )
+    return [handle]
