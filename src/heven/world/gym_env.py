@@ -27,6 +27,7 @@ from heven.world.robot import SimRobot, SimRobotConfig
 from heven.world.scene import Scene, load_scene
 
 ENV_ID = "heven/Search-v0"
+_STEP_TOLERANCE = 1e-9  # steps are summed tick by tick in floating point
 POSE_MARGIN = 1.0  # m: the pose space extends this far past the scene's extent
 
 
@@ -75,7 +76,7 @@ class SearchEnv(gym.Env):
     def step(self, action):
         linear, angular = np.asarray(action, dtype=np.float64)
         result = self.robot.send_command(VelocityCommand(float(linear), float(angular)))
-        truncated = self.robot.odometry.steps >= self.config.max_steps
+        truncated = self.robot.odometry.steps >= self.config.max_steps - _STEP_TOLERANCE
         return self._observation(), 0.0, False, truncated, self._info(result.blocked)
 
     def close(self) -> None:

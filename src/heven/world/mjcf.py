@@ -138,6 +138,7 @@ class _Builder:
         self.spec.option.timestep = config.timestep
         self.elements: list[SceneElement] = []
         self._geoms: list[tuple[mujoco.MjsGeom, int]] = []
+        self._furniture_bodies: dict[str, mujoco.MjsBody] = {}
 
     def new_instance(self, kind: ElementKind, element_id: str) -> int:
         self.elements.append(SceneElement(kind, element_id))
@@ -167,6 +168,25 @@ class _Builder:
         floor.contype = floor.conaffinity = SCENE_BIT
         self._geoms.append((floor, self.new_instance("floor", FLOOR_ELEMENT_ID)))
 
+    def furniture_body(self, furniture: Furniture) -> mujoco.MjsBody:
+        """The static body holding a piece of furniture and the static objects it supports.
+
+        Grouping geoms in bodies lets ray casting skip a whole piece whose bounding sphere a
+        ray misses. The body sits at the world origin, so geoms keep world coordinates. Its
+        inertial frame is set explicitly, unrotated at the furniture's centre: mj_multiRay
+        places a body's bounding sphere by adding its box offset, expressed in the inertial
+        frame, to the inertial position without rotating it, so a principal-axes inertial
+        frame (the inferred one) puts the sphere in the wrong place and rays miss the body.
+        A static body's mass plays no part in the simulation.
+        """
+        if furniture.id not in self._furniture_bodies:
+            body = self.spec.worldbody.add_body()
+            body.explicitinertial = True
+            body.ipos, body.iquat = list(furniture.box.center), [1.0, 0.0, 0.0, 0.0]
+            body.mass, body.inertia = 1.0, [1.0, 1.0, 1.0]
+            self._furniture_bodies[furniture.id] = body
+        return self._furniture_bodies[furniture.id]
+
     def add_local_box(
         self, furniture: Furniture, instance: int, local_center: list[float], half: list[float]
     ) -> None:
@@ -176,7 +196,7 @@ class _Builder:
         lx, ly, lz = local_center
         center = [box.center[0] + c * lx - s * ly, box.center[1] + s * lx + c * ly]
         self.add_box(
-            self.spec.worldbody,
+            self.furniture_body(furniture),
             instance,
             [*center, box.center[2] + lz],
             half,
@@ -313,9 +333,10 @@ def build_world_model(
         instance = builder.new_instance("wall", wall.id)
         builder.add_box(world, instance, [*mid, wall.height / 2.0], half_size, yaw, True)
 
-    for furniture in scene.furniture:
-        _add_furniture(builder, furniture, scene.walls)
+    for piece in scene.furniture:
+        _add_furniture(builder, piece, scene.walls)
 
+    furniture = scene.furniture_by_id()
     free_bodies: dict[str, mujoco.MjsBody] = {}
     for obj in scene.objects:
         instance = builder.new_instance("object", obj.id)
@@ -327,7 +348,10 @@ def build_world_model(
             geom.density = config.object_density
             free_bodies[obj.id] = body
         else:
-            builder.add_box(world, instance, list(obj.box.center), half_size, obj.box.yaw)
+            holder = world
+            if obj.support is not None and obj.support.furniture in furniture:
+                holder = builder.furniture_body(furniture[obj.support.furniture])
+            builder.add_box(holder, instance, list(obj.box.center), half_size, obj.box.yaw)
 
     robot_geom = _add_robot(builder, robot) if robot is not None else None
     model = builder.spec.compile()

@@ -21,6 +21,7 @@ MUJOCO_GL=egl or osmesa); without one the frame carries no RGB and a warning is 
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 from dataclasses import dataclass
@@ -32,6 +33,8 @@ from heven.core import CameraIntrinsics, Frame, InputError, Pose2D
 from heven.world.mjcf import ROBOT_GEOM_GROUP, SceneElement, WorldModel
 
 log = logging.getLogger(__name__)
+
+_UNBOUNDED_HALF_HEIGHT = 1e6  # m, see `_ray_model`
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,6 +114,23 @@ class InstanceImage:
         return {self.world.elements[i - 1]: int(n) for i, n in zip(ids, counts, strict=True)}
 
 
+def _ray_model(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of `model` whose geoms' bounding boxes reach (practically) infinitely far up and
+    down, for mj_multiRay.
+
+    mj_multiRay skips a geom for a ray whose azimuth or elevation lies outside the range its
+    bounding box's eight corners span as seen from the ray origin. For elevation that range is
+    too narrow whenever the nearest point of a box is not a corner (facing a wall, the bottom
+    and top strips of the wall were skipped and the floor behind it showed through). Azimuth
+    extremes of an upright box do lie at its corners, so only the vertical extent is widened:
+    elevation culling is off, azimuth and distance culling stay. Collisions keep the original
+    model; every static geom here is upright (yaw only), so local z is world z.
+    """
+    ray_model = copy.deepcopy(model)
+    ray_model.geom_aabb[:, 5] = _UNBOUNDED_HALF_HEIGHT
+    return ray_model
+
+
 class DepthCamera:
     """Casts the camera's rays into a world model. Holds its own MjData (the scene is static;
     only the robot moves, and its body is excluded)."""
@@ -119,8 +139,9 @@ class DepthCamera:
         self.world = world
         self.config = config or CameraConfig()
         self.intrinsics = self.config.intrinsics
-        self._data = mujoco.MjData(world.model)
-        mujoco.mj_kinematics(world.model, self._data)
+        self._model = _ray_model(world.model)
+        self._data = mujoco.MjData(self._model)
+        mujoco.mj_kinematics(self._model, self._data)
         self._directions = self.intrinsics.ray_directions().reshape(-1, 3)  # (N, 3) unit depth
         self._cutoff = self.config.max_depth * float(np.linalg.norm(self._directions, axis=1).max())
         n = self._directions.shape[0]
@@ -134,7 +155,7 @@ class DepthCamera:
         transform = world_from_camera(pose, self.config)
         rays = self._directions @ transform[:3, :3].T
         mujoco.mj_multiRay(
-            self.world.model,
+            self._model,
             self._data,
             transform[:3, 3],
             rays.ravel(),
@@ -166,7 +187,7 @@ class DepthCamera:
             self._renderer = None
 
     def _make_renderer(self) -> mujoco.Renderer | None:
-        model = self.world.model
+        model = self._model
         model.vis.global_.fovy = self.config.vfov_deg  # the free camera's vertical FOV
         try:
             return mujoco.Renderer(model, self.config.height, self.config.width)
