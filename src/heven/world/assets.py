@@ -308,7 +308,7 @@ class AssetCatalogue:
 
     def furniture_size(self, category: str, asset_id: str | None = None) -> Size3:
         """Size to build a piece of furniture with: the asset's (or the median) with the data
-        file's height/depth overrides and width clamp applied."""
+        file's width/depth/height rules applied (a number replaces, a [low, high] clamps)."""
         info = self.info(category)
         if asset_id is None or asset_id not in self._asset_size:
             return self.median_size(category)
@@ -320,13 +320,9 @@ class AssetCatalogue:
         # AI2-THOR boxes of wall-standing pieces are sometimes deeper than wide (a bed's
         # length is its depth); the front is always the +y side, so keep them as they are.
         over = info.size_overrides
-        if "width" in over:
-            low, high = over["width"]
-            sx = min(max(sx, float(low)), float(high))
-        if "depth" in over:
-            sy = float(over["depth"])
-        if "height" in over:
-            sz = float(over["height"])
+        sx = _override(sx, over.get("width"))
+        sy = _override(sy, over.get("depth"))
+        sz = _override(sz, over.get("height"))
         return (round(sx, 4), round(sy, 4), round(sz, 4))
 
     # -- priors -----------------------------------------------------------------------
@@ -385,6 +381,15 @@ class AssetCatalogue:
             return self.data["attributes"][category]
         except KeyError:
             raise InputError(f"no attribute vocabulary for category {category!r}") from None
+
+
+def _override(value: float, rule: Any) -> float:
+    """A number replaces `value`; a [low, high] pair clamps it; None keeps it."""
+    if rule is None:
+        return value
+    if isinstance(rule, list | tuple):
+        return min(max(value, float(rule[0])), float(rule[1]))
+    return float(rule)
 
 
 def _replace(info: CategoryInfo, **changes: Any) -> CategoryInfo:

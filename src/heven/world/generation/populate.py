@@ -1,0 +1,325 @@
+"""Small objects: the target instances (with their attributes) and clutter, put on furniture.
+
+An object rests on a surface: the bottom of its box is at the surface's height, its (turned)
+footprint lies inside the surface's footprint shrunk by `surface_margin` (an "in" level of a
+shelf by a further `_INSIDE_MARGIN` for its side boards), it fits under an "in" level's
+clearance, and its footprint keeps `object_gap` from every other object on that surface.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from heven.core import TARGET_CATEGORIES, HevenError
+from heven.world.assets import AssetCatalogue
+from heven.world.generation.config import PlacementConfig
+
+_INSIDE_MARGIN = 0.03
+_TRIES = 30
+
+
+class PlacementError(HevenError):
+    """Not every target instance could be placed (the generator retries with a new layout)."""
+
+
+@dataclass
+class Slot:
+    """A surface that objects can go on: furniture, surface name, relation, world height,
+    free height above (None: unlimited), usable footprint, the furniture's yaw, room."""
+
+    furniture: str
+    category: str
+    room: str
+    room_type: str
+    name: str
+    relation: str
+    z: float
+    clearance: float | None
+    polygon: shapely.Polygon
+    yaw: float
+    placed: list[shapely.Polygon] = field(default_factory=list)
+
+    @property
+    def area(self) -> float:
+        return float(self.polygon.area)
+
+
+@dataclass(frozen=True)
+class ObjectDraft:
+    """An object waiting to be placed: category, attributes, asset and size (HEVEN axes)."""
+
+    id: str
+    category: str
+    attributes: dict
+    asset: str | None
+    size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    draft: ObjectDraft
+    slot: Slot
+    center: tuple[float, float, float]
+    yaw: float
+
+
+def rotated_rect(cx: float, cy: float, sx: float, sy: float, yaw: float) -> shapely.Polygon:
+    c, s = math.cos(yaw), math.sin(yaw)
+    hx, hy = sx / 2.0, sy / 2.0
+    pts = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+    return shapely.Polygon([(cx + c * x - s * y, cy + s * x + c * y) for x, y in pts])
+
+
+def _fits_height(slot: Slot, size: tuple) -> bool:
+    return slot.clearance is None or size[2] <= slot.clearance - 0.02
+
+
+def _fits_area(slot: Slot, size: tuple) -> bool:
+    minx, miny, maxx, maxy = slot.polygon.bounds
+    short, long_ = sorted((maxx - minx, maxy - miny))
+    a, b = sorted(size[:2])
+    return a <= short and b <= long_
+
+
+def try_place(
+    rng: np.random.Generator,
+    slot: Slot,
+    draft: ObjectDraft,
+    cfg: PlacementConfig,
+    region: shapely.Polygon | None = None,
+) -> PlacedObject | None:
+    """Find a pose for `draft` on `slot` (its centre inside `region` if given), or None."""
+    size = draft.size
+    if not _fits_height(slot, size) or not _fits_area(slot, size):
+        return None
+    area = slot.polygon if region is None else slot.polygon.intersection(region)
+    if area.is_empty:
+        return None
+    minx, miny, maxx, maxy = area.bounds
+    for _ in range(_TRIES):
+        yaw = slot.yaw + float(rng.integers(0, 4)) * math.pi / 2.0 + float(rng.uniform(-0.3, 0.3))
+        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        cx = float(rng.uniform(minx, maxx))
+        cy = float(rng.uniform(miny, maxy))
+        cx, cy, yaw = round(cx, 4), round(cy, 4), round(yaw, 4)
+        if region is not None and not region.contains(shapely.Point(cx, cy)):
+            continue
+        poly = rotated_rect(cx, cy, size[0], size[1], yaw)
+        if not slot.polygon.contains(poly):
+            continue
+        if slot.placed and shapely.distance(poly, slot.placed).min() < cfg.object_gap:
+            continue
+        slot.placed.append(poly)
+        cz = round(slot.z + size[2] / 2.0, 4)
+        return PlacedObject(draft, slot, (cx, cy, cz), yaw)
+    return None
+
+
+def make_slots(
+    furniture: list[dict], room_types: dict[str, str], cat: AssetCatalogue, cfg: PlacementConfig
+) -> list[Slot]:
+    """Slots for every surface of the scene's furniture (dicts as in the scene file)."""
+    slots = []
+    for f in furniture:
+        box = f["box"]
+        (cx, cy, _), (sx, sy, _), yaw = box["center"], box["size"], box["yaw"]
+        for s in f["surfaces"]:
+            margin = cfg.surface_margin + (_INSIDE_MARGIN if s["relation"] == "in" else 0.0)
+            if sx <= 2 * margin or sy <= 2 * margin:
+                continue
+            poly = rotated_rect(cx, cy, sx - 2 * margin, sy - 2 * margin, yaw)
+            shapely.prepare(poly)
+            slots.append(
+                Slot(
+                    furniture=f["id"],
+                    category=f["category"],
+                    room=f["room"],
+                    room_type=room_types[f["room"]],
+                    name=s["name"],
+                    relation=s["relation"],
+                    z=s["z"],
+                    clearance=s.get("clearance"),
+                    polygon=poly,
+                    yaw=yaw,
+                )
+            )
+    return slots
+
+
+def target_drafts(
+    rng: np.random.Generator, cat: AssetCatalogue, counts: dict[str, int]
+) -> list[ObjectDraft]:
+    """The target instances: `counts[category]` each, in TARGET_CATEGORIES order, with
+    distinct colours (and so distinct attribute sets) within a category and, where the
+    category has enough assets, distinct assets."""
+    drafts = []
+    for category in TARGET_CATEGORIES:
+        n = counts.get(category, 0)
+        if n <= 0:
+            continue
+        vocab = cat.attribute_vocabulary(category)
+        colors = list(vocab["color"])
+        materials, details = list(vocab["material"]), list(vocab["detail"])
+        combos = _distinct_attributes(rng, colors, materials, details, n)
+        info = cat.info(category)
+        assets: list[str | None]
+        if info.asset_ids:
+            replace = len(info.asset_ids) < n
+            assets = [str(a) for a in rng.choice(info.asset_ids, size=n, replace=replace)]
+        else:
+            assets = [None] * n
+        for i in range(n):
+            asset = assets[i]
+            size = cat.asset_size(asset) if asset else None
+            size = tuple(round(v, 4) for v in (size or cat.median_size(category)))
+            color, material, detail = combos[i]
+            drafts.append(
+                ObjectDraft(
+                    id=f"{category}_{i}",
+                    category=category,
+                    attributes={"color": color, "material": material, "detail": detail},
+                    asset=asset,
+                    size=size,  # type: ignore[arg-type]
+                )
+            )
+    return drafts
+
+
+def _distinct_attributes(
+    rng: np.random.Generator, colors: list, materials: list, details: list, n: int
+) -> list[tuple[str, str, str]]:
+    """`n` distinct (colour, material, detail) sets; colours are all different while the
+    vocabulary has enough of them, then they repeat with a different material or detail."""
+    order = [str(c) for c in rng.permutation(colors)]
+    out: list[tuple[str, str, str]] = []
+    seen = set()
+    i = 0
+    while len(out) < n:
+        color = order[i % len(order)]
+        for _ in range(100):
+            combo = (color, str(rng.choice(materials)), str(rng.choice(details)))
+            if combo not in seen:
+                break
+        else:  # pragma: no cover - the vocabularies have 60+ sets each
+            raise PlacementError(f"attribute vocabulary too small for {n} instances")
+        seen.add(combo)
+        out.append(combo)
+        i += 1
+    return out
+
+
+def place_targets(
+    rng: np.random.Generator,
+    cat: AssetCatalogue,
+    slots: list[Slot],
+    drafts: list[ObjectDraft],
+    cfg: PlacementConfig,
+) -> list[PlacedObject]:
+    """Each draft on a slot drawn with weight P(furniture category | object category) x room
+    affinity x a share of the furniture's surfaces, halved for every instance of the same
+    category already on that piece (distractors spread out). Raises PlacementError if an
+    instance fits nowhere."""
+    furniture_slots: dict[str, int] = {}
+    for s in slots:
+        furniture_slots[s.furniture] = furniture_slots.get(s.furniture, 0) + 1
+    on_furniture: dict[tuple[str, str], int] = {}
+    placed = []
+    for draft in drafts:
+        prior = cat.placement_prior(draft.category)
+        weights = np.array(
+            [
+                prior.get(s.category, 0.0)
+                * cat.room_affinity(draft.category, s.room_type)
+                / furniture_slots[s.furniture]
+                * 0.5 ** on_furniture.get((s.furniture, draft.category), 0)
+                if _fits_height(s, draft.size) and _fits_area(s, draft.size)
+                else 0.0
+                for s in slots
+            ]
+        )
+        if weights.sum() <= 0:  # nothing plausible: anywhere it fits
+            weights = np.array(
+                [
+                    1.0 if _fits_height(s, draft.size) and _fits_area(s, draft.size) else 0.0
+                    for s in slots
+                ]
+            )
+        result = None
+        while result is None and weights.sum() > 0:
+            k = int(rng.choice(len(slots), p=weights / weights.sum()))
+            result = try_place(rng, slots[k], draft, cfg)
+            if result is None:
+                weights[k] = 0.0
+        if result is None:
+            raise PlacementError(f"no room for {draft.id} on any surface")
+        key = (result.slot.furniture, draft.category)
+        on_furniture[key] = on_furniture.get(key, 0) + 1
+        placed.append(result)
+    return placed
+
+
+def place_clutter(
+    rng: np.random.Generator,
+    cat: AssetCatalogue,
+    slots: list[Slot],
+    cfg: PlacementConfig,
+) -> list[PlacedObject]:
+    """Per slot, Poisson(density x area) items (at most the data file's max_per_surface),
+    each of a category drawn from P(object | receptacle) x room affinity over the clutter list;
+    an item that does not fit is left out."""
+    spec = cat.data.get("clutter", {})
+    names = [c for c in spec.get("categories", []) if cat.has(c) and c not in TARGET_CATEGORIES]
+    density = cfg.clutter_density if cfg.clutter_density is not None else spec.get("density", 2.0)
+    cap = int(spec.get("max_per_surface", 4))
+    counter: dict[str, int] = {}
+    placed = []
+    for slot in slots:
+        probs = cat.objects_given_receptacle(slot.category, names)
+        if not probs:
+            continue
+        keys = sorted(probs)
+        w = np.array([probs[k] * cat.room_affinity(k, slot.room_type) for k in keys])
+        if w.sum() <= 0:
+            continue
+        n = min(int(rng.poisson(density * slot.area)), cap)
+        for _ in range(n):
+            category = keys[int(rng.choice(len(keys), p=w / w.sum()))]
+            info = cat.info(category)
+            asset = str(rng.choice(info.asset_ids)) if info.asset_ids else None
+            size = cat.asset_size(asset) if asset else info.size
+            if size is None:
+                continue
+            index = counter.get(category, 0)
+            draft = ObjectDraft(
+                id=f"{category}_{index}",
+                category=category,
+                attributes={},
+                asset=asset,
+                size=tuple(round(v, 4) for v in size),  # type: ignore[arg-type]
+            )
+            result = try_place(rng, slot, draft, cfg)
+            if result is not None:
+                counter[category] = index + 1
+                placed.append(result)
+    return placed
+
+
+def object_record(p: PlacedObject) -> dict:
+    """The scene-file dict of a placed object."""
+    return {
+        "id": p.draft.id,
+        "category": p.draft.category,
+        "attributes": dict(p.draft.attributes),
+        "box": {"center": list(p.center), "size": list(p.draft.size), "yaw": p.yaw},
+        "support": {
+            "furniture": p.slot.furniture,
+            "relation": p.slot.relation,
+            "surface": p.slot.name,
+        },
+        "room": p.slot.room,
+        "asset": p.draft.asset,
+    }
