@@ -71,8 +71,8 @@ class OfflineConfig:
 
     placements: str = "packaged"
     misplaced_weight: float = 0.5
-    neighbours: int = 5
-    neighbour_temperature: float = 0.05
+    neighbours: int = 10
+    neighbour_temperature: float = 0.1
     match_temperature: float = 0.05
     prior_weight: float = 3.0
     context_weight: float = 2.0

@@ -4,7 +4,7 @@ An object Housekeep annotated gets its own votes; any other object (keys, a wall
 cellphone) gets the votes of its nearest Housekeep objects in embedding space, weighted by a
 softmax over cosine similarity. A phrase of a candidate's text (a room or furniture name from
 an open-vocabulary detector) is matched softly to Housekeep's rooms and receptacles the same
-way, and recognized as an object rather than a receptacle when it is nearer to an object.
+way, and taken to name an object, a room or a receptacle by the kind of name nearest to it.
 """
 
 from __future__ import annotations
@@ -30,23 +30,41 @@ def _softmax(logits: np.ndarray, temperature: float, axis: int = -1) -> np.ndarr
     return z / z.sum(axis=axis, keepdims=True)
 
 
+def _mean_operator(groups: np.ndarray, size: int) -> np.ndarray:
+    """(P, size) matrix averaging a per-pair vector over each group's pairs."""
+    onehot = np.eye(size)[groups]
+    return onehot / np.maximum(onehot.sum(axis=0), 1.0)
+
+
+def _unit_sum(values: np.ndarray) -> np.ndarray:
+    total = values.sum()
+    return values / total if total > 0 else np.full_like(values, 1.0 / len(values))
+
+
 @dataclass(frozen=True, slots=True)
 class Placement:
-    """A distribution over Housekeep's pairs, rooms and receptacles: (P,), (R,), (Q,)."""
+    """Where an object is: a distribution over Housekeep's pairs (P,), and per room (R,) and
+    receptacle (Q,) the mean of that distribution over their pairs, scaled to sum to 1 (so a
+    room type is not favoured for having more receptacle types)."""
 
     pairs: np.ndarray
     rooms: np.ndarray
     receptacles: np.ndarray
 
 
+#: What a phrase names: the kind of Housekeep name it is nearest to.
+OBJECT, ROOM, RECEPTACLE = 0, 1, 2
+
+
 @dataclass(frozen=True, slots=True)
 class PhraseMatch:
     """Soft matches of N phrases: rooms (N, R), receptacles (N, Q), each row scaled by its
-    match weight in [0, 1]; is_object (N,) bool where a phrase names an object instead."""
+    match weight in [0, 1]; kind (N,) int, OBJECT, ROOM or RECEPTACLE, whichever kind of
+    Housekeep name the phrase is nearest to."""
 
     rooms: np.ndarray
     receptacles: np.ndarray
-    is_object: np.ndarray
+    kind: np.ndarray
 
 
 class Commonsense:
@@ -70,8 +88,8 @@ class Commonsense:
         self.room_names = [normalize(r) for r in table.rooms]
         self.receptacle_names = [normalize(q) for q in table.receptacles]
         self._weights = table.weights(misplaced_weight)
-        self._pair_room = np.eye(len(table.rooms))[table.pairs[:, 0]]
-        self._pair_receptacle = np.eye(len(table.receptacles))[table.pairs[:, 1]]
+        self._room_mean = _mean_operator(table.pairs[:, 0], len(table.rooms))
+        self._receptacle_mean = _mean_operator(table.pairs[:, 1], len(table.receptacles))
         self._objects = embedder.embed(self.object_names)
         self._rooms = embedder.embed(self.room_names)
         self._receptacles = embedder.embed(self.receptacle_names)
@@ -97,7 +115,10 @@ class Commonsense:
         pairs = np.einsum("nk,nkp->np", mix, self._weights[nearest])
         totals = pairs.sum(axis=1, keepdims=True)
         pairs = np.where(totals > 0, pairs / np.maximum(totals, 1e-12), 1.0 / pairs.shape[1])
-        return [Placement(p, p @ self._pair_room, p @ self._pair_receptacle) for p in pairs]
+        return [
+            Placement(p, _unit_sum(p @ self._room_mean), _unit_sum(p @ self._receptacle_mean))
+            for p in pairs
+        ]
 
     def match(self, vectors: np.ndarray) -> PhraseMatch:
         """Soft room and receptacle matches of (N, 384) phrase embeddings."""
@@ -110,6 +131,5 @@ class Commonsense:
             weight = np.clip((best - MATCH_FLOOR) / (MATCH_FULL - MATCH_FLOOR), 0.0, 1.0)
             return _softmax(similarity, self.match_temperature) * weight
 
-        best_place = np.maximum(to_rooms.max(axis=1), to_receptacles.max(axis=1))
-        is_object = to_objects.max(axis=1) > best_place
-        return PhraseMatch(weighted(to_rooms), weighted(to_receptacles), is_object)
+        best = np.stack([to_objects.max(axis=1), to_rooms.max(axis=1), to_receptacles.max(axis=1)])
+        return PhraseMatch(weighted(to_rooms), weighted(to_receptacles), best.argmax(axis=0))

@@ -4,8 +4,9 @@ score(): the logit of a candidate is
     prior_weight * prior + context_weight * context + similarity_weight * similarity
     + recall_weight * recall
 and the scores are a softmax of the logits over the candidates, where
-- prior: how plausible the rooms and receptacles the candidate's text names are for the
-  target (the retrieved placement distribution, relative to its most plausible entry),
+- prior: how plausible the room and the receptacles the candidate's text names are for
+  the target (the retrieved placement, relative to its most plausible room or receptacle;
+  the best room phrase and the best receptacle phrase, averaged when both are named),
 - context: the best overlap (cosine) between the placement of an object the candidate
   lists and the target's placement (a wallet is left where keys are left),
 - similarity: cosine between the target's and the candidate's text embeddings,
@@ -22,7 +23,7 @@ import numpy as np
 
 from heven.core import TARGET_CATEGORIES
 from heven.vlm.config import OfflineConfig
-from heven.vlm.offline.commonsense import Commonsense
+from heven.vlm.offline.commonsense import OBJECT, RECEPTACLE, ROOM, Commonsense
 from heven.vlm.offline.query import canonical, parse_query_text
 from heven.vlm.offline.vocabulary import SHADES, normalize, phrases
 
@@ -85,12 +86,10 @@ class OfflineReasoner:
         results = []
         for text, listed in zip(texts, lists, strict=True):
             idx = [row[p] for p in listed]
-            places = [i for i in idx if not match.is_object[i]]
-            objects = [i for i in idx if match.is_object[i]]
             fits = [
-                max(fit[i] for i in places)
-                for fit, mass in ((room_fit, match.rooms), (receptacle_fit, match.receptacles))
-                if places and max(mass[i].sum() for i in places) > 0
+                max(fit[i] for i in idx if match.kind[i] == kind)
+                for fit, kind in ((room_fit, ROOM), (receptacle_fit, RECEPTACLE))
+                if any(match.kind[i] == kind for i in idx)
             ]
             context = max(
                 (
@@ -99,8 +98,8 @@ class OfflineReasoner:
                         @ target_pairs
                         / np.linalg.norm(member_places[i].pairs)
                     )
-                    for i in objects
-                    if unique[i] != category
+                    for i in idx
+                    if match.kind[i] == OBJECT and unique[i] != category
                 ),
                 default=0.0,
             )
