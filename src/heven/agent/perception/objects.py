@@ -73,7 +73,7 @@ class FusionConfig:
     """
 
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
-    voxel_size: float = 0.04
+    voxel_size: float = 0.025
     max_points_per_detection: int = 1500
     overlap_radius: float = 0.08
     spatial_weight: float = 1.0
@@ -403,12 +403,11 @@ class ObjectMap:
         objects = self.all_objects()
         counts = [len(o.points) for o in objects]
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        dim = len(objects[0].feature_sum) if objects else 0
+        features = [o.feature_sum for o in objects]
+        points = [o.points for o in objects]
         arrays = {
-            "feature_sums": np.array([o.feature_sum for o in objects], np.float32).reshape(-1, dim),
-            "points": np.vstack([o.points for o in objects] or [np.zeros((0, 3))]).astype(
-                np.float32
-            ),
+            "feature_sums": np.array(features, np.float32) if objects else np.zeros((0, 0)),
+            "points": np.vstack(points).astype(np.float32) if objects else np.zeros((0, 3)),
             "point_offsets": offsets,
         }
         buffer = io.BytesIO()
