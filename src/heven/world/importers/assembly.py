@@ -122,7 +122,7 @@ class _Draft:
 
     def add_level(self, z: float, relation: str) -> Surface:
         count = sum(1 for s in self.surfaces if s.name.startswith("level_"))
-        surface = Surface(name=f"level_{count + 1}", z=z, relation=relation)
+        surface = Surface(name=f"level_{count + 1}", z=round(z, 5), relation=relation)
         self.surfaces.append(surface)
         return surface
 
@@ -259,7 +259,7 @@ class _Assembler:
         # The catalogue's inner levels are generic fractions; an imported piece's come from
         # where the house puts things (see _surface_for).
         surfaces = [
-            Surface(name=s.name, z=s.z(box.bottom_z, height), relation=s.relation)
+            Surface(name=s.name, z=round(s.z(box.bottom_z, height), 5), relation=s.relation)
             for s in info.surfaces
             if s.relation == "on"
         ]
@@ -270,7 +270,7 @@ class _Assembler:
     def _obstacle(self, item: ThorItem) -> _Draft:
         reason = f"{item.category}: not catalogue furniture, built as a plain solid obstacle"
         self.report.add("approximated", item.id, reason)
-        top = Surface(name="top", z=item.box.top_z, relation="on")
+        top = Surface(name="top", z=round(item.box.top_z, 5), relation="on")
         return _Draft(item.id, item.category, item.box, surfaces=[top], asset=item.asset)
 
     def _place_part(self, item: ThorItem, pieces: list[_Draft]) -> None:
@@ -281,9 +281,11 @@ class _Assembler:
             inside_z = piece.box.bottom_z - tol <= center[2] <= piece.box.top_z + tol
             if inside_z and piece.covers(center[:2]):
                 self.alias[item.id] = piece.id
+                reason = f"{item.category}: a part of {piece.id}, merged into it"
+                self.report.add("skipped", item.id, reason)
                 return
         container = self.part_containers.get(item.category)
-        surfaces = [] if container else [Surface(name="top", z=item.box.top_z)]
+        surfaces = [] if container else [Surface(name="top", z=round(item.box.top_z, 5))]
         self.drafts[item.id] = _Draft(
             item.id, item.category, item.box, container=container, surfaces=surfaces
         )

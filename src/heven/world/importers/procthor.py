@@ -14,7 +14,8 @@ A house is one JSON object with
 Coordinates are mapped from AI2-THOR's y-up, left-handed frame as `thor_frame` says; boxes come
 from the asset catalogue (`heven.world.assets`). Walls are deduplicated and cut at every door;
 windows are not built. Each house gives a Scene and an ImportReport of everything that was
-skipped, approximated or snapped (see `assembly`).
+skipped, approximated or snapped (see `assembly`). The AI2-THOR scenes that the `procthor`
+package ships are imported by `import_ai2thor_metadata`, re-exported here.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import numpy as np
 
 from heven.core import SceneFormatError
 from heven.world.assets import AssetCatalogue, catalogue, snake_case
+from heven.world.importers.ai2thor_metadata import import_ai2thor_metadata
 from heven.world.importers.assembly import (
     ImportConfig,
     SceneParts,
@@ -47,6 +49,8 @@ from heven.world.importers.thor_frame import (
     tilt_deg,
 )
 from heven.world.scene import Door, Room, Scene, Wall
+
+__all__ = ["ROOM_TYPES", "house_to_scene", "import_ai2thor_metadata", "import_procthor"]
 
 ROOM_TYPES: dict[str, str] = {
     "Kitchen": "kitchen",

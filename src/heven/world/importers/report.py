@@ -60,9 +60,14 @@ class ImportReport:
         }
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready data: counts, then the issues grouped by kind."""
+        grouped: dict[str, list[dict]] = {"skipped": [], "approximated": [], "snapped": []}
+        for issue in self.issues:
+            entry = asdict(issue)
+            grouped[entry.pop("kind")].append(entry)
         return {
             "scene_id": self.scene_id,
             "source": self.source,
             "counts": self.counts(),
-            "issues": [asdict(issue) for issue in self.issues],
+            **grouped,
         }
