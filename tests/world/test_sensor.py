@@ -131,3 +131,14 @@ def test_depth_and_ids_match_one_mj_ray_per_pixel(two_rooms, pose, rotated):
             assert instances.ids[row, col] == world.geom_instance[geom[0]]
         else:
             assert np.isnan(frame.depth[row, col]) and instances.ids[row, col] == 0
+
+
+def test_without_an_opengl_backend_rgb_is_skipped_with_a_warning(caplog, monkeypatch):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    config = CameraConfig(width=32, height=24, rgb=True)
+    camera = DepthCamera(build_world_model(walled_room(6.0, 4.0)), config)
+    frame, _ = camera.capture(Pose2D(2.0, 2.0, 0.0), time=0.0)
+    camera.close()
+    assert frame.rgb is None and "RGB disabled" in caplog.text
+    assert frame.depth[12, 16] == pytest.approx(3.8, abs=0.01)  # depth needs no OpenGL

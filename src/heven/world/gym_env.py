@@ -18,12 +18,11 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
-import shapely
 from gymnasium import spaces
 
-from heven.core import HevenError, Pose2D, VelocityCommand
+from heven.core import VelocityCommand
 from heven.world.mjcf import scene_extent
-from heven.world.robot import SimRobot, SimRobotConfig
+from heven.world.robot import SimRobot, SimRobotConfig, sample_free_pose
 from heven.world.scene import Scene, load_scene
 
 ENV_ID = "heven/Search-v0"
@@ -65,11 +64,12 @@ class SearchEnv(gym.Env):
                 "pose": spaces.Box(pose_low, pose_high, dtype=np.float32),
             }
         )
-        self._rooms = [shapely.Polygon(room.polygon) for room in self.scene.rooms]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        start = (options or {}).get("start") or self._random_free_pose()
+        start = (options or {}).get("start")
+        if start is None:
+            start = sample_free_pose(self.robot, self.np_random, self.config.start_attempts)
         self.robot.teleport(start)
         return self._observation(), self._info(blocked=False)
 
@@ -81,18 +81,6 @@ class SearchEnv(gym.Env):
 
     def close(self) -> None:
         self.robot.disconnect()
-
-    def _random_free_pose(self) -> Pose2D:
-        """A collision-free pose inside a room, drawn from the env's seeded generator."""
-        rng = self.np_random
-        for _ in range(self.config.start_attempts):
-            room = self._rooms[rng.integers(len(self._rooms))]
-            x0, y0, x1, y1 = room.bounds
-            x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
-            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
-            if room.contains(shapely.Point(x, y)) and self.robot.is_free(pose):
-                return pose
-        raise HevenError(f"no free start pose found in scene {self.scene.id!r}")
 
     def _observation(self) -> dict[str, np.ndarray]:
         observation = self.robot.observe()

@@ -19,6 +19,7 @@ from typing import Protocol
 
 import mujoco
 import numpy as np
+import shapely
 
 from heven.core import (
     Detection,
@@ -96,6 +97,20 @@ def unicycle(pose: Pose2D, linear: float, angular: float, duration: float) -> Po
         dx = radius * (math.sin(pose.yaw + yaw_change) - math.sin(pose.yaw))
         dy = -radius * (math.cos(pose.yaw + yaw_change) - math.cos(pose.yaw))
     return Pose2D(pose.x + dx, pose.y + dy, wrap_angle(pose.yaw + yaw_change))
+
+
+def sample_free_pose(robot: SimRobot, rng: np.random.Generator, attempts: int = 1000) -> Pose2D:
+    """A collision-free pose inside one of the scene's rooms, drawn from `rng` (room uniformly,
+    then a point uniformly in its bounding box, kept if inside the room and free)."""
+    rooms = [shapely.Polygon(room.polygon) for room in robot.scene.rooms]
+    for _ in range(attempts):
+        room = rooms[rng.integers(len(rooms))]
+        x0, y0, x1, y1 = room.bounds
+        x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+        pose = Pose2D(x, y, float(rng.uniform(-math.pi, math.pi)))
+        if room.contains(shapely.Point(x, y)) and robot.is_free(pose):
+            return pose
+    raise HevenError(f"no free pose found in scene {robot.scene.id!r} in {attempts} attempts")
 
 
 class SimRobot:

@@ -15,8 +15,8 @@ so the view spans 21.9 degrees above to 51.9 degrees below the horizon. Then
   and up to 1.9 m from 2 m;
 - the floor is visible from 0.86 m ahead of the camera onwards.
 
-RGB, optional, comes from `mujoco.Renderer` when an OpenGL backend exists (set
-MUJOCO_GL=egl or osmesa); without one the frame carries no RGB and a warning is logged once.
+RGB, optional, comes from `mujoco.Renderer` when an OpenGL backend exists (MUJOCO_GL=egl or
+osmesa, or a display); without one, frames carry no RGB and a warning is logged once.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import os
 from dataclasses import dataclass
 
 import mujoco
@@ -187,12 +188,14 @@ class DepthCamera:
             self._renderer = None
 
     def _make_renderer(self) -> mujoco.Renderer | None:
-        model = self._model
-        model.vis.global_.fovy = self.config.vfov_deg  # the free camera's vertical FOV
+        if not (os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY")):
+            log.warning("RGB disabled: no OpenGL backend (set MUJOCO_GL=egl or osmesa)")
+            return None
+        self._model.vis.global_.fovy = self.config.vfov_deg  # the free camera's vertical FOV
         try:
-            return mujoco.Renderer(model, self.config.height, self.config.width)
-        except Exception as err:  # no OpenGL backend: MuJoCo raises several error types
-            log.warning("RGB disabled, no OpenGL context for mujoco.Renderer: %s", err)
+            return mujoco.Renderer(self._model, self.config.height, self.config.width)
+        except Exception as err:  # the GL backend failed: MuJoCo raises several error types
+            log.warning("RGB disabled: mujoco.Renderer could not start OpenGL (%s)", err)
             return None
 
     def _render(self, transform: np.ndarray) -> np.ndarray:
