@@ -19,6 +19,8 @@ the renderer hides.
 
 Every non-robot geom maps to a scene element through an instance id (1-based; 0 means
 "nothing"), so that a ray hit or a contact names the wall, piece of furniture or object hit.
+Each piece of furniture and the static objects it supports share one static body (see
+`_Builder.furniture_body`); the floor, walls and objects on the floor are in the world body.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import mujoco
@@ -105,9 +108,13 @@ class WorldModel:
     def instance_id(self, kind: ElementKind, element_id: str) -> int:
         """The instance id of a scene element; InputError if the model has no such element."""
         try:
-            return self.elements.index(SceneElement(kind, element_id)) + 1
-        except ValueError:
+            return self._instance_ids[SceneElement(kind, element_id)]
+        except KeyError:
             raise InputError(f"the model has no {kind} {element_id!r}") from None
+
+    @cached_property
+    def _instance_ids(self) -> dict[SceneElement, int]:
+        return {element: i for i, element in enumerate(self.elements, start=1)}
 
     def robot_qpos_address(self) -> int:
         """Index in qpos of the robot's x (then y, yaw)."""

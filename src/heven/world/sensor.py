@@ -125,7 +125,8 @@ def _ray_model(model: mujoco.MjModel) -> mujoco.MjModel:
     and top strips of the wall were skipped and the floor behind it showed through). Azimuth
     extremes of an upright box do lie at its corners, so only the vertical extent is widened:
     elevation culling is off, azimuth and distance culling stay. Collisions keep the original
-    model; every static geom here is upright (yaw only), so local z is world z.
+    model; every static geom here is upright (yaw only), so local z is world z. (A second
+    mj_multiRay fault, with bodies' bounding spheres, is avoided in `mjcf`.)
     """
     ray_model = copy.deepcopy(model)
     ray_model.geom_aabb[:, 5] = _UNBOUNDED_HALF_HEIGHT
@@ -169,10 +170,11 @@ class DepthCamera:
             self._cutoff,
         )
         shape = (self.config.height, self.config.width)
-        depth = self._distances.reshape(shape)
-        measured = (self._geom_ids.reshape(shape) >= 0) & (depth >= self.config.min_depth)
+        depth, geom_ids = self._distances.reshape(shape), self._geom_ids.reshape(shape)
+        measured = (geom_ids >= 0) & (depth >= self.config.min_depth)
         measured &= depth <= self.config.max_depth
-        ids = np.where(measured, self.world.geom_instance[self._geom_ids.reshape(shape)], 0)
+        ids = np.zeros(shape, dtype=np.int32)
+        ids[measured] = self.world.geom_instance[geom_ids[measured]]
         frame = Frame(
             time=time,
             depth=np.where(measured, depth, np.nan).astype(np.float32),
@@ -180,7 +182,7 @@ class DepthCamera:
             world_from_camera=transform,
             rgb=self._render(transform) if self._renderer is not None else None,
         )
-        return frame, InstanceImage(ids.astype(np.int32), self.world)
+        return frame, InstanceImage(ids, self.world)
 
     def close(self) -> None:
         if self._renderer is not None:
