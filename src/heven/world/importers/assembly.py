@@ -23,6 +23,7 @@ Seating: an object's box bottom within `snap_tolerance` of one of its furniture'
 moved onto it ("snapped"); an object resting where the catalogue knows no surface gets a
 surface added there ("in" for containers, "on" otherwise); one resting above every surface,
 e.g. on a plate or on a seat cut down to its catalogue height, is lowered onto the highest one.
+An added surface is "in" when the furniture contains things and the object fits under its top.
 Everything but an exact fit is recorded in the ImportReport.
 """
 
@@ -403,7 +404,9 @@ class _Assembler:
                 f"furniture spans {holder.box.bottom_z:.2f}-{holder.box.top_z:.2f} m"
             )
             return _Placement(None, None, "skipped", reason)
-        inside = holder.container is not None and bottom < holder.box.top_z - cfg.snap_tolerance
+        top = holder.box.top_z
+        fits = bottom < top - cfg.snap_tolerance and item.box.top_z <= top + cfg.snap_tolerance
+        inside = holder.container is not None and fits
         surface = holder.add_level(bottom, "in" if inside else "on")
         reason = (
             f"rests where no surface was known; {holder.id} got surface {surface.name} "
