@@ -1,8 +1,9 @@
 """Ranking quality of the offline VLM on Housekeep with each object held out of retrieval.
 
 For every Housekeep object, the candidates are Housekeep's 17 room types (then its 32
-receptacle types) named as plain text; the right answer is the room (receptacle) whose pairs
-got the most correct + misplaced votes for that object on average (ties all count). The
+receptacle types) named as plain text; the right answer is the room (receptacle) of the
+room|receptacle pair with the most votes for that object (correct + 0.5 x misplaced; ties
+all count). The
 object itself is excluded from the retrieval set, so its placement must come from its
 neighbours in embedding space, as it does for keys or a wallet. Compared against random
 ranking (exact expectation) and embedding-only ranking (cosine of object and candidate name).
@@ -33,6 +34,9 @@ COVERED_TARGETS = (
 )
 UNCOVERED_TARGETS = ("keys", "wallet", "cellphone", "watch")
 KS = (1, 3)
+#: Weight of a misplaced vote in the definition of the right answer (fixed, whatever the
+#: model's own misplaced_weight).
+TRUTH_MISPLACED_WEIGHT = 0.5
 
 
 def random_hit_rate(n: int, right: int, k: int) -> float:
@@ -40,10 +44,10 @@ def random_hit_rate(n: int, right: int, k: int) -> float:
     return 1.0 - math.comb(n - right, k) / math.comb(n, k)
 
 
-def truth_sets(reasoner, misplaced_weight: float) -> tuple[list[set[int]], list[set[int]]]:
+def truth_sets(reasoner) -> tuple[list[set[int]], list[set[int]]]:
     """Per object: indices of its best rooms and of its best receptacles (mean vote)."""
     table = reasoner.commonsense.table
-    votes = table.correct + misplaced_weight * table.misplaced
+    votes = table.correct + TRUTH_MISPLACED_WEIGHT * table.misplaced
     rooms, receptacles = [], []
     for column, out, size in (
         (0, rooms, len(table.rooms)),
@@ -65,7 +69,7 @@ def evaluate(config: OfflineConfig | None = None) -> dict:
     config = config or OfflineConfig()
     reasoner = load_reasoner(config)
     commonsense = reasoner.commonsense
-    room_truth, receptacle_truth = truth_sets(reasoner, config.misplaced_weight)
+    room_truth, receptacle_truth = truth_sets(reasoner)
     levels = {
         "room": (commonsense.room_names, room_truth),
         "receptacle": (commonsense.receptacle_names, receptacle_truth),

@@ -30,10 +30,11 @@ def _softmax(logits: np.ndarray, temperature: float, axis: int = -1) -> np.ndarr
     return z / z.sum(axis=axis, keepdims=True)
 
 
-def _mean_operator(groups: np.ndarray, size: int) -> np.ndarray:
-    """(P, size) matrix averaging a per-pair vector over each group's pairs."""
-    onehot = np.eye(size)[groups]
-    return onehot / np.maximum(onehot.sum(axis=0), 1.0)
+def _group_max(values: np.ndarray, groups: np.ndarray, size: int) -> np.ndarray:
+    """(size,) maximum of the per-pair `values` (P,) over each group's pairs (0 if none)."""
+    out = np.zeros(size)
+    np.maximum.at(out, groups, values)
+    return out
 
 
 def _unit_sum(values: np.ndarray) -> np.ndarray:
@@ -44,8 +45,8 @@ def _unit_sum(values: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True, slots=True)
 class Placement:
     """Where an object is: a distribution over Housekeep's pairs (P,), and per room (R,) and
-    receptacle (Q,) the mean of that distribution over their pairs, scaled to sum to 1 (so a
-    room type is not favoured for having more receptacle types)."""
+    receptacle (Q,) the best of its pairs, scaled to sum to 1 (a room is as plausible as its
+    most plausible receptacle, however many receptacle types it has)."""
 
     pairs: np.ndarray
     rooms: np.ndarray
@@ -88,8 +89,7 @@ class Commonsense:
         self.room_names = [normalize(r) for r in table.rooms]
         self.receptacle_names = [normalize(q) for q in table.receptacles]
         self._weights = table.weights(misplaced_weight)
-        self._room_mean = _mean_operator(table.pairs[:, 0], len(table.rooms))
-        self._receptacle_mean = _mean_operator(table.pairs[:, 1], len(table.receptacles))
+        self._pair_room, self._pair_receptacle = table.pairs[:, 0], table.pairs[:, 1]
         self._objects = embedder.embed(self.object_names)
         self._rooms = embedder.embed(self.room_names)
         self._receptacles = embedder.embed(self.receptacle_names)
@@ -115,8 +115,13 @@ class Commonsense:
         pairs = np.einsum("nk,nkp->np", mix, self._weights[nearest])
         totals = pairs.sum(axis=1, keepdims=True)
         pairs = np.where(totals > 0, pairs / np.maximum(totals, 1e-12), 1.0 / pairs.shape[1])
+        rooms, receptacles = len(self.room_names), len(self.receptacle_names)
         return [
-            Placement(p, _unit_sum(p @ self._room_mean), _unit_sum(p @ self._receptacle_mean))
+            Placement(
+                p,
+                _unit_sum(_group_max(p, self._pair_room, rooms)),
+                _unit_sum(_group_max(p, self._pair_receptacle, receptacles)),
+            )
             for p in pairs
         ]
 

@@ -1,0 +1,48 @@
+"""Speed of the offline VLM: model load, and scoring 20 candidates cold and warm.
+
+Cold: 20 candidates whose texts the embedder has never seen (every phrase is embedded).
+Warm: the same candidates again (phrases cached, as the SST's node texts are across calls).
+Usage: .venv/bin/python benchmarks/vlm_speed.py  (HF_HUB_OFFLINE=1 makes no difference:
+nothing is downloaded)
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from heven.core import Candidate
+from heven.vlm import ChatVLM
+from heven.vlm.offline.backend import OfflineBackend
+
+REPEATS = 5
+
+
+def candidates(run: int) -> list[Candidate]:
+    return [
+        Candidate(f"p{i}", f"cabinet {run}-{i}: gadget {run}-{i}, ornament {i}, lamp")
+        for i in range(20)
+    ]
+
+
+def main() -> None:
+    started = time.perf_counter()
+    vlm = ChatVLM(OfflineBackend())
+    load = time.perf_counter() - started
+    vlm.parse_query("warm up the tokenizer")  # loads the o200k encoding for token counts
+    cold, warm = [], []
+    for run in range(REPEATS):
+        batch = candidates(run)
+        started = time.perf_counter()
+        vlm.score("my keys", batch)
+        cold.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        vlm.score("my wallet", batch)
+        warm.append(time.perf_counter() - started)
+    print(f"model load {load:.2f} s")
+    print(f"score 20 candidates, cold: median {statistics.median(cold) * 1e3:.0f} ms")
+    print(f"score 20 candidates, warm: median {statistics.median(warm) * 1e3:.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
