@@ -72,3 +72,10 @@ def test_objects_inside_closed_furniture_are_left_alone():
 
 def test_settling_is_deterministic(two_rooms):
     assert settle_objects(two_rooms) == settle_objects(two_rooms)
+
+
+def test_an_object_whose_support_is_missing_is_reported_and_left_as_is():
+    orphan = resting("orphan", (1.0, 1.0), (0.2, 0.15, 0.05), "no-such-table", 0.5)
+    result = settle(scene_with([orphan]))
+    assert [issue.object_id for issue in result.issues] == ["orphan"]
+    assert result.scene.objects == scene_with([orphan]).objects
