@@ -198,3 +198,11 @@ def test_report_dict_groups_every_issue_under_its_kind(imported):
     for kind in ("skipped", "approximated", "snapped"):
         assert len(data[kind]) == data["counts"][kind] == len(report.of_kind(kind))
     assert sum(e["unknown_asset"] for k in ("skipped", "approximated") for e in data[k]) == 2
+
+
+def test_a_repeated_id_is_reported_not_built_twice(house):
+    altered = copy.deepcopy(house)
+    altered["objects"].append(copy.deepcopy(altered["objects"][-1]))  # the chair again
+    ((scene, report),) = list(import_procthor(altered))
+    assert [f.id for f in scene.furniture].count("Chair|4|3") == 1
+    assert "same id" in {i.element: i.reason for i in report.of_kind("skipped")}["Chair|4|3"]

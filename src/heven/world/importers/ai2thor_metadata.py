@@ -120,7 +120,7 @@ def _load_metadata() -> dict:
 
 
 def _item(obj: dict, source: str, i: int, assets: AssetCatalogue) -> ThorItem:
-    where = f"{i}"
+    where = f"objects.{i}"
     try:
         object_id, thor_type = str(obj["objectId"]), str(obj["objectType"])
         box = obj.get("objectOrientedBoundingBox") or obj["axisAlignedBoundingBox"]

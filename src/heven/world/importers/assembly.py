@@ -95,7 +95,7 @@ class ThorItem:
 
     category: its HEVEN category (heven.world.assets). box: its upright box. parents: ids of
     the receptacles it rests on or in, nearest first (ProcTHOR: its parent in `children`;
-    AI2-THOR metadata: `parentReceptacles`). floor_parent: one of them is the floor.
+    AI2-THOR metadata: `parentReceptacles`). tilt_deg: how far it is tipped off upright.
     """
 
     id: str
@@ -199,9 +199,13 @@ class _Assembler:
         config: ImportConfig,
         floor_ids: frozenset[str],
     ) -> None:
-        self.items = {item.id: item for item in items}
-        self.order = [item.id for item in items]
         self.catalogue, self.report, self.config = catalogue, report, config
+        self.items: dict[str, ThorItem] = {}
+        for item in items:
+            if item.id in self.items:
+                report.add("skipped", item.id, "a second element with the same id")
+            else:
+                self.items[item.id] = item
         self.floor_ids = floor_ids
         self.hosts = {parent for item in items for parent in item.parents}
         self.drafts: dict[str, _Draft] = {}
@@ -215,8 +219,7 @@ class _Assembler:
 
     def run(self) -> tuple[list[_Draft], list[SmallObject]]:
         parts = []
-        for item_id in self.order:
-            item = self.items[item_id]
+        for item in self.items.values():
             role = self.role(item)
             if role == "furniture":
                 self.drafts[item.id] = self._catalogue_furniture(item)
@@ -230,12 +233,13 @@ class _Assembler:
                 else:
                     reason = f"{item.category}: not built (fixed above the floor, holds nothing)"
                     self.report.add("skipped", item.id, reason)
-        catalogue_pieces = list(self.drafts.values())
+        catalogue_pieces = [
+            self.drafts[i.id] for i in self.items.values() if self.role(i) == "furniture"
+        ]
         for item in parts:
             self._place_part(item, catalogue_pieces)
         objects = []
-        for item_id in self.order:
-            item = self.items[item_id]
+        for item in self.items.values():
             if self.role(item) == "object":
                 seated = self._seat(item)
                 if seated is not None:

@@ -146,8 +146,6 @@ def _read_houses(path: Path) -> Iterator[Any]:
         raise SceneFormatError(str(path), "(file)", str(err)) from None
     if isinstance(data, list):
         yield from data
-    elif isinstance(data, dict) and isinstance(data.get("houses"), list):
-        yield from data["houses"]
     else:
         yield data
 
@@ -178,8 +176,17 @@ class _Reader:
         return value
 
     def vector(self, obj: Any, key: str, where: str) -> dict[str, float]:
-        value = self.get(obj, key, where, dict)
-        field = f"{where}.{key}"
+        return self._xyz(self.get(obj, key, where, dict), f"{where}.{key}")
+
+    def points(self, obj: Any, key: str, where: str, minimum: int) -> list[dict[str, float]]:
+        value = self.get(obj, key, where, list)
+        if len(value) < minimum:
+            raise self.fail(f"{where}.{key}", f"needs at least {minimum} points")
+        return [self._xyz(point, f"{where}.{key}.{i}") for i, point in enumerate(value)]
+
+    def _xyz(self, value: Any, field: str) -> dict[str, float]:
+        if not isinstance(value, dict):
+            raise self.fail(field, "expected an {x, y, z} object")
         out = {}
         for axis in ("x", "y", "z"):
             component = value.get(axis)
@@ -189,12 +196,6 @@ class _Reader:
                 raise self.fail(f"{field}.{axis}", "not a finite number")
             out[axis] = float(component)
         return out
-
-    def points(self, obj: Any, key: str, where: str, minimum: int) -> list[dict[str, float]]:
-        value = self.get(obj, key, where, list)
-        if len(value) < minimum:
-            raise self.fail(f"{where}.{key}", f"needs at least {minimum} points")
-        return [self.vector({"p": p}, "p", f"{where}.{key}.{i}") for i, p in enumerate(value)]
 
 
 def _kind_name(kind: type | tuple) -> str:
