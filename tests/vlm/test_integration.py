@@ -38,9 +38,7 @@ def test_score_answers_in_time_with_server_usage(vlm):
     started = time.monotonic()
     result = vlm.score("where are my keys?", CANDIDATES)
     assert time.monotonic() - started <= DEADLINE_S + 1.0
-    print(
-        f"score: ok={result.ok} scores={dict(result.scores)} usage={result.usage} error={result.error}"
-    )
+    print(f"score: ok={result.ok} {dict(result.scores)} {result.usage} error={result.error}")
     if result.ok:
         assert set(result.scores) == {c.id for c in CANDIDATES}
         assert sum(result.scores.values()) == pytest.approx(1.0)
