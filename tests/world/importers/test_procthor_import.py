@@ -10,6 +10,7 @@ import pytest
 from heven.core import SceneFormatError
 from heven.world.importers import ImportConfig, import_procthor
 from heven.world.scene import load_scene, save_scene
+from heven.world.validate import validate_scene
 
 HOUSE_PATH = Path(__file__).parents[2] / "data" / "procthor_house.json"
 
@@ -161,8 +162,10 @@ def test_gzipped_jsonl_and_json_lists_read_house_by_house(house, tmp_path):
     assert from_jsonl[1].meta["house_index"] == 1
 
 
-def test_imported_scene_survives_a_save_and_load(imported, tmp_path):
+def test_imported_house_is_a_valid_scene_that_survives_a_save_and_load(imported, tmp_path):
     scene, _ = imported
+    errors = [p for p in validate_scene(scene) if p.is_error]
+    assert errors == []  # supports, overlaps, reachability through the imported doors
     save_scene(scene, tmp_path / "scene.json")
     assert load_scene(tmp_path / "scene.json") == scene
 
