@@ -147,7 +147,7 @@ def _room(floors: list[ThorItem], items: list[ThorItem], kind: str, report: Impo
         how = "the Floor object's box"
     else:
         outline = shapely.unary_union([shapely.Polygon(i.box.footprint()) for i in items])
-        how = "the extent of its objects (no Floor object)"
+        how = "the extent of its objects (no Floor object; its inner walls are not known)"
     rectangle = shapely.minimum_rotated_rectangle(outline)
     report.add("approximated", "room|0", f"room outline: the rectangle around {how}")
     polygon = room_polygon(list(rectangle.exterior.coords)[:-1])
