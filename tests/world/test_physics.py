@@ -65,7 +65,13 @@ def test_an_object_over_the_edge_falls_and_is_put_back_and_reported():
 
 
 def test_objects_inside_closed_furniture_are_left_alone():
-    scene = scene_with([in_drawer()])
+    # a drawer ("in" a solid box), and a level of a solid box below its top, are not built
+    inner_level = {
+        **in_drawer(),
+        "id": "inner",
+        "support": {"furniture": "dresser", "surface": "drawer"},
+    }
+    scene = scene_with([in_drawer(), inner_level])
     result = settle(scene)
     assert result.scene.objects == scene.objects and result.issues == []
 

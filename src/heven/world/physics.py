@@ -6,8 +6,9 @@ and is simulated, all at once, until every object is at rest or `max_time` has p
 object then must rest on its support: bottom within `z_tolerance` of the surface, tilted by
 at most `max_tilt_deg`, footprint inside the support's, not sunk into anything. One that is
 not (it fell, toppled or is wedged) is logged, returned as a `SettleIssue` and put back at its
-analytic pose. Objects inside closed furniture (drawers, cabinets: "in" a non-shelf piece) are
-not simulated and keep their pose. MuJoCo is deterministic, so the result is too.
+analytic pose. Objects on a level MuJoCo does not build (inside drawers and cabinets, or any
+level of a solid box below its top) are not simulated and keep their pose. MuJoCo is
+deterministic, so the result is too.
 """
 
 from __future__ import annotations
@@ -71,11 +72,17 @@ def support_height(scene: Scene, obj: SmallObject) -> float | None:
         return None
 
 
-def _is_built_surface(furniture: Furniture | None, obj: SmallObject) -> bool:
-    """Whether MuJoCo builds the surface `obj` rests on (drawer and cabinet floors are not)."""
+def _is_built_surface(
+    furniture: Furniture | None, obj: SmallObject, surface_z: float, tolerance: float
+) -> bool:
+    """Whether MuJoCo builds the surface `obj` rests on: the floor, a furniture top, or a shelf
+    board. Drawer and cabinet floors, and any other level inside a solid box, are not."""
     if obj.support is None:
         return True
-    return furniture is not None and (obj.support.relation == "on" or furniture.shape == "shelf")
+    if furniture is None:
+        return False
+    at_top = abs(surface_z - furniture.box.to_box().top_z) <= tolerance
+    return at_top or (furniture.shape == "shelf" and obj.support.relation == "in")
 
 
 def _resting_box(obj: SmallObject, surface_z: float, lift: float = 0.0) -> BoxSpec:
@@ -117,7 +124,7 @@ def settle(scene: Scene, config: SettleConfig | None = None) -> SettleResult:
         support = furniture.get(obj.support.furniture) if obj.support else None
         if surface_z is None:
             issues.append(SettleIssue(obj.id, "its support is not in the scene; left as is"))
-        elif _is_built_surface(support, obj):
+        elif _is_built_surface(support, obj, surface_z, config.z_tolerance):
             heights[obj.id] = surface_z
     dropped = scene.model_copy(
         update={
