@@ -28,6 +28,9 @@ class PlacementConfig:
     door_clearance: depth, on both sides of a door, of the zone kept free of furniture.
     door_width: (low, high) clear width of a door.
     instances_per_category: instances of each of the ten target categories (multi-room).
+    target_reach: a target object's centre lies within this horizontal distance of a cell
+        where the robot can stand (in the free space connected to every room), so that a
+        search can end within the 1 m success radius.
     surface_margin: an object's footprint stays this far inside its surface's edge.
     object_gap: minimum gap between two objects' footprints on a surface.
     clutter: whether to dress furniture with non-target objects (cups, plants, lamps, ...).
@@ -46,6 +49,7 @@ class PlacementConfig:
     door_clearance: float = 1.0
     door_width: tuple[float, float] = (0.9, 1.0)
     instances_per_category: int = 5
+    target_reach: float = 0.9
     surface_margin: float = 0.02
     object_gap: float = 0.01
     clutter: bool = True

@@ -2,8 +2,9 @@
 that aims at a given entropy.
 
 Definition used here. The room's bounding rectangle is divided into square cells of side
-`cell` (aligned with its lower-left corner). A cell is a *support cell* when some furniture
-surface covers at least `MIN_CELL_AREA` of it: only there can objects be. With N objects, n_i
+`cell` (aligned with its lower-left corner). A cell is a *support cell* when at least
+`MIN_CELL_AREA` of furniture surface in it lies within `target_reach` of the robot's
+reachable free space: only there can target objects be. With N objects, n_i
 of them with their centre in cell i and p_i = n_i / N,
 
     H = -sum_i p_i ln p_i                     (nats; empty cells add nothing)
@@ -19,8 +20,12 @@ Control. Support cells are ranked by capacity (largest first, ties broken at ran
 gets a share proportional to exp(-t i), capped at its capacity, and the counts are rounded
 (largest remainder). t = 0 spreads the objects evenly over all support cells (maximum
 entropy); growing t concentrates them on the first cells until their capacity is full. t is
-chosen on a grid so that H_s of the counts is closest to the target; the achieved H_s is then
-measured on the placed objects (an object that fits in no cell of its quota goes to another).
+chosen on a grid so that H_s of the counts is closest to the target. Objects are then placed
+cell by cell; one that fits in no cell of its quota goes to another. Optionally (`REFINEMENTS` > 1)
+a cell that took fewer objects than its quota gets that count as its capacity and the
+allocation is redone, keeping the round closest to the target. Because of that spill-over,
+H_s is monotone in the target only up to placement noise (about 0.01). The achieved H_s is
+measured on the placed (and settled) objects.
 """
 
 from __future__ import annotations
@@ -44,6 +49,10 @@ from heven.world.generation.populate import (
 MIN_CELL_AREA = 0.04
 #: fraction of a cell's surface area that objects may cover (the rest is gaps and edges)
 PACKING = 0.8
+#: allocate-and-place rounds: after each, cells that took fewer objects than their quota get
+#: that count as their capacity, and the allocation is redone. One round by default: more
+#: cost a full placement each (seconds with 100 objects) and moved H_s by < 0.01 in trials.
+REFINEMENTS = 1
 _T_GRID = np.concatenate([[0.0], np.geomspace(1e-3, 60.0, 400)])
 
 
@@ -159,6 +168,31 @@ def allocate(n: int, caps: np.ndarray, target: float) -> np.ndarray:
     return best
 
 
+def _usable_area(piece: shapely.Geometry, slot: Slot, reach: float, step: float = 0.05) -> float:
+    """Area of `piece` (part of a slot's surface) whose points lie within `reach` of the
+    robot's reachable free space, estimated on a `step` lattice (all of it without a map)."""
+    area = float(piece.area)
+    if slot.reach is None or area <= 1e-9:
+        return area
+    minx, miny, maxx, maxy = piece.bounds
+    xs = np.arange(minx + step / 2, maxx, step)
+    ys = np.arange(miny + step / 2, maxy, step)
+    if len(xs) == 0 or len(ys) == 0:
+        return 0.0
+    gx, gy = np.meshgrid(xs, ys)
+    inside = shapely.contains_xy(piece, gx, gy)
+    if not inside.any():
+        return 0.0
+    px, py = gx[inside], gy[inside]
+    rm = slot.reach
+    cols = np.floor((px - rm.origin[0]) / rm.resolution).astype(int)
+    rows = np.floor((py - rm.origin[1]) / rm.resolution).astype(int)
+    ok = (rows >= 0) & (rows < rm.distance.shape[0]) & (cols >= 0) & (cols < rm.distance.shape[1])
+    near = np.zeros(len(px), dtype=bool)
+    near[ok] = rm.distance[rows[ok], cols[ok]] <= reach
+    return area * float(near.mean())
+
+
 def place_by_entropy(
     rng: np.random.Generator,
     slots: list[Slot],
@@ -177,7 +211,7 @@ def place_by_entropy(
                 cell = grid.box(index)
                 if not cell.intersects(slot.polygon):
                     continue
-                area = float(cell.intersection(slot.polygon).area)
+                area = _usable_area(cell.intersection(slot.polygon), slot, cfg.target_reach)
                 if area > 1e-6:
                     regions.setdefault(index, []).append((slot, area))
     support = sorted(i for i, rs in regions.items() if sum(a for _, a in rs) >= MIN_CELL_AREA)
@@ -189,31 +223,70 @@ def place_by_entropy(
     tiebreak = rng.permutation(len(support))
     ranked = sorted(range(len(support)), key=lambda k: (-caps_by_cell[support[k]], tiebreak[k]))
     cells = [support[k] for k in ranked]
-    counts = allocate(len(drafts), np.array([caps_by_cell[c] for c in cells]), target)
-    quota = {c: int(q) for c, q in zip(cells, counts, strict=True) if q > 0}
+    caps = np.array([caps_by_cell[c] for c in cells])
+    best: tuple[float, list[PlacedObject], dict[int, list]] | None = None
+    for _ in range(REFINEMENTS):
+        for slot in slots:
+            slot.placed = []
+        counts = allocate(len(drafts), caps, target)
+        quota = {c: int(q) for c, q in zip(cells, counts, strict=True) if q > 0}
+        concentrate = normalized_entropy(counts, len(cells)) >= target
+        placed, per_cell = _place_quota(rng, drafts, cells, regions, quota, grid, cfg, concentrate)
+        achieved = np.array([per_cell.get(c, 0) for c in cells])
+        err = abs(normalized_entropy(achieved, len(cells)) - target)
+        if best is None or err < best[0] - 1e-9:
+            best = (err, placed, {id(s): list(s.placed) for s in slots})
+        if (achieved == counts).all():
+            break
+        # learn what actually fits: a cell that took fewer than its quota holds no more
+        caps = np.where(achieved < counts, np.maximum(achieved, 1), caps)
+        if caps.sum() < len(drafts):
+            break
+    assert best is not None
+    for slot in slots:
+        slot.placed = best[2][id(slot)]
+    return best[1], len(support)
 
+
+def _place_quota(
+    rng: np.random.Generator,
+    drafts: list[ObjectDraft],
+    cells: list[int],
+    regions: dict[int, list[tuple[Slot, float]]],
+    quota: dict[int, int],
+    grid: Grid,
+    cfg: PlacementConfig,
+    concentrate: bool,
+) -> tuple[list[PlacedObject], dict[int, int]]:
+    """Place the drafts (largest first) in the cells of their quota (the one with the most
+    quota left first); one that fits in none goes to another cell: one that already holds
+    objects if `concentrate` (the allocation's entropy is at or above the target), else a
+    new one. Returns the objects in draft order and the count per cell."""
+    quota = dict(quota)
+    per_cell: dict[int, int] = {}
     placed: dict[int, PlacedObject] = {}
     order = sorted(range(len(drafts)), key=lambda i: -drafts[i].size[0] * drafts[i].size[1])
     for i in order:
         draft = drafts[i]
-        wanted = [c for c in cells if quota.get(c, 0) > 0]
-        # the cell with the most quota left first, then the other quota cells, then any cell
-        wanted.sort(key=lambda c: -quota[c])
-        fallback = [c for c in cells if c not in quota or quota[c] <= 0]
+        wanted = sorted((c for c in cells if quota.get(c, 0) > 0), key=lambda c: -quota[c])
+        rest = [c for c in cells if quota.get(c, 0) <= 0]
+        used = [c for c in rest if per_cell.get(c, 0) > 0]
+        unused = [c for c in rest if per_cell.get(c, 0) == 0]
+        fallback = used + unused if concentrate else unused + used
         result = None
         for c in wanted + fallback:
             choices = regions[c]
-            weights = np.array([a for _, a in choices])
             for k in rng.permutation(len(choices)) if len(choices) > 1 else [0]:
-                if weights[k] <= 0:
-                    continue
-                result = try_place(rng, choices[int(k)][0], draft, cfg, region=grid.box(c))
+                result = try_place(
+                    rng, choices[int(k)][0], draft, cfg, region=grid.box(c), reach=cfg.target_reach
+                )
                 if result is not None:
                     break
             if result is not None:
                 quota[c] = quota.get(c, 0) - 1
+                per_cell[c] = per_cell.get(c, 0) + 1
                 break
         if result is None:
             raise PlacementError(f"no room for {draft.id} in the single room")
         placed[i] = result
-    return [placed[i] for i in sorted(placed)], len(support)
+    return [placed[i] for i in sorted(placed)], per_cell

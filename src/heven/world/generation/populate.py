@@ -26,6 +26,25 @@ class PlacementError(HevenError):
     """Not every target instance could be placed (the generator retries with a new layout)."""
 
 
+@dataclass(frozen=True)
+class ReachMap:
+    """Horizontal distance (m) from each grid cell to the nearest cell where the robot's
+    centre can stand and from which it can drive everywhere (the main free component).
+    Cells are (row, col) = (y, x) from `origin`, `resolution` m wide."""
+
+    origin: tuple[float, float]
+    resolution: float
+    distance: np.ndarray
+
+    def distance_at(self, x: float, y: float) -> float:
+        col = math.floor((x - self.origin[0]) / self.resolution)
+        row = math.floor((y - self.origin[1]) / self.resolution)
+        rows, cols = self.distance.shape
+        if not (0 <= row < rows and 0 <= col < cols):
+            return math.inf
+        return float(self.distance[row, col])
+
+
 @dataclass
 class Slot:
     """A surface that objects can go on: furniture, surface name, relation, world height,
@@ -42,6 +61,7 @@ class Slot:
     polygon: shapely.Polygon
     yaw: float
     placed: list[shapely.Polygon] = field(default_factory=list)
+    reach: ReachMap | None = None
 
     @property
     def area(self) -> float:
@@ -67,11 +87,16 @@ class PlacedObject:
     yaw: float
 
 
-def rotated_rect(cx: float, cy: float, sx: float, sy: float, yaw: float) -> shapely.Polygon:
+def _corners(cx: float, cy: float, sx: float, sy: float, yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     hx, hy = sx / 2.0, sy / 2.0
-    pts = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
-    return shapely.Polygon([(cx + c * x - s * y, cy + s * x + c * y) for x, y in pts])
+    local = np.array([(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)])
+    return local @ np.array([[c, s], [-s, c]]) + np.array([cx, cy])
+
+
+def rotated_rect(cx: float, cy: float, sx: float, sy: float, yaw: float) -> shapely.Polygon:
+    """The footprint of a box of size (sx, sy) centred at (cx, cy) and turned by `yaw`."""
+    return shapely.Polygon(_corners(cx, cy, sx, sy, yaw))
 
 
 def _fits_height(slot: Slot, size: tuple) -> bool:
@@ -91,8 +116,11 @@ def try_place(
     draft: ObjectDraft,
     cfg: PlacementConfig,
     region: shapely.Polygon | None = None,
+    reach: float | None = None,
 ) -> PlacedObject | None:
-    """Find a pose for `draft` on `slot` (its centre inside `region` if given), or None."""
+    """Find a pose for `draft` on `slot` (its centre inside `region` if given, and within
+    `reach` metres of the robot's reachable free space if given and the slot has a reach
+    map), or None."""
     size = draft.size
     if not _fits_height(slot, size) or not _fits_area(slot, size):
         return None
@@ -106,11 +134,15 @@ def try_place(
         cx = float(rng.uniform(minx, maxx))
         cy = float(rng.uniform(miny, maxy))
         cx, cy, yaw = round(cx, 4), round(cy, 4), round(yaw, 4)
-        if region is not None and not region.contains(shapely.Point(cx, cy)):
+        if region is not None and not shapely.contains_xy(region, cx, cy):
             continue
-        poly = rotated_rect(cx, cy, size[0], size[1], yaw)
-        if not slot.polygon.contains(poly):
+        if reach is not None and slot.reach is not None and slot.reach.distance_at(cx, cy) > reach:
             continue
+        corners = _corners(cx, cy, size[0], size[1], yaw)
+        # slots are rectangles (convex): the footprint is inside when its corners are
+        if not shapely.contains_xy(slot.polygon, corners[:, 0], corners[:, 1]).all():
+            continue
+        poly = shapely.Polygon(corners)
         if slot.placed and shapely.distance(poly, slot.placed).min() < cfg.object_gap:
             continue
         slot.placed.append(poly)
@@ -120,7 +152,11 @@ def try_place(
 
 
 def make_slots(
-    furniture: list[dict], room_types: dict[str, str], cat: AssetCatalogue, cfg: PlacementConfig
+    furniture: list[dict],
+    room_types: dict[str, str],
+    cat: AssetCatalogue,
+    cfg: PlacementConfig,
+    reach: ReachMap | None = None,
 ) -> list[Slot]:
     """Slots for every surface of the scene's furniture (dicts as in the scene file)."""
     slots = []
@@ -145,6 +181,7 @@ def make_slots(
                     clearance=s.get("clearance"),
                     polygon=poly,
                     yaw=yaw,
+                    reach=reach,
                 )
             )
     return slots
@@ -251,7 +288,7 @@ def place_targets(
         result = None
         while result is None and weights.sum() > 0:
             k = int(rng.choice(len(slots), p=weights / weights.sum()))
-            result = try_place(rng, slots[k], draft, cfg)
+            result = try_place(rng, slots[k], draft, cfg, reach=cfg.target_reach)
             if result is None:
                 weights[k] = 0.0
         if result is None:

@@ -14,6 +14,7 @@ from collections import Counter
 from collections.abc import Iterator
 
 import numpy as np
+from scipy import ndimage
 
 from heven.core import TARGET_CATEGORIES, ConfigError, InputError
 from heven.world.assets import AssetCatalogue, catalogue
@@ -31,6 +32,7 @@ from heven.world.generation.layout import (
 from heven.world.generation.populate import (
     PlacedObject,
     PlacementError,
+    ReachMap,
     make_slots,
     object_record,
     place_clutter,
@@ -169,9 +171,10 @@ def _structure(plan: FloorPlan, room_ids: list[str], cfg: PlacementConfig) -> di
 
 def _unreachable(
     scene: Scene, pieces: list[PlacedPiece], cfg: PlacementConfig
-) -> tuple[list[int], list[int]]:
-    """Rooms (indices) that the main free-space component does not reach, and pieces none
-    of whose access points it reaches. Uses heven.world.navigation's grid."""
+) -> tuple[list[int], list[int], ReachMap | None]:
+    """Rooms (indices) that the main free-space component does not reach, pieces none of
+    whose access points it reaches, and the distance to that component (uses
+    heven.world.navigation's grid)."""
     from heven.world.navigation import NavGrid
 
     grid = NavGrid.from_scene(scene, robot_radius=cfg.robot_radius, resolution=cfg.nav_resolution)
@@ -182,7 +185,7 @@ def _unreachable(
         per_room.append(sorted(set(np.unique(labels[mask]).tolist()) - {0}))
     coverage = Counter(c for comps in per_room for c in comps)
     if not coverage:
-        return list(range(len(scene.rooms))), list(range(len(pieces)))
+        return list(range(len(scene.rooms))), list(range(len(pieces))), None
     main = min(coverage, key=lambda c: (-coverage[c], c))
     bad_rooms = [i for i, comps in enumerate(per_room) if main not in comps]
 
@@ -199,7 +202,9 @@ def _unreachable(
     bad_pieces = [
         i for i, p in enumerate(pieces) if all(label_at(xy) != main for xy in p.access_points)
     ]
-    return bad_rooms, bad_pieces
+    distance = ndimage.distance_transform_edt(labels != main) * grid.resolution
+    reach = ReachMap(tuple(float(v) for v in grid.origin), float(grid.resolution), distance)
+    return bad_rooms, bad_pieces, reach
 
 
 def _repair(
@@ -208,17 +213,18 @@ def _repair(
     room_ids: list[str],
     cat: AssetCatalogue,
     cfg: PlacementConfig,
-) -> list[PlacedPiece]:
+) -> tuple[list[PlacedPiece], ReachMap]:
     """Drop pieces until every room and every remaining piece is reachable; LayoutError if
-    the rooms stay cut off even without furniture."""
+    the rooms stay cut off even without furniture. Returns the pieces and the distance map
+    to the robot's reachable free space."""
     pieces = list(pieces)
     for _ in range(12):
         scene = parse_scene(
             {"id": "draft", **skeleton, "furniture": _furniture_records(pieces, room_ids, cat)}
         )
-        bad_rooms, bad_pieces = _unreachable(scene, pieces, cfg)
-        if not bad_rooms and not bad_pieces:
-            return pieces
+        bad_rooms, bad_pieces, reach = _unreachable(scene, pieces, cfg)
+        if not bad_rooms and not bad_pieces and reach is not None:
+            return pieces, reach
         if bad_rooms and not pieces:
             break
         drop = set(bad_pieces)
@@ -300,10 +306,10 @@ def _multi_room(
                 doors = [d for d in plan.doors if i in (d.a, d.b)]
                 entries = cat.room_spec(plan.types[i])["furniture"]
                 pieces += furnish_room(furniture_rng, cat, room, i, entries, doors, cfg)
-            pieces = _repair(skeleton, pieces, room_ids, cat, cfg)
+            pieces, reach = _repair(skeleton, pieces, room_ids, cat, cfg)
             furniture = _furniture_records(pieces, room_ids, cat)
             room_types = {room_ids[i]: plan.types[i] for i in range(len(room_ids))}
-            slots = make_slots(furniture, room_types, cat, cfg)
+            slots = make_slots(furniture, room_types, cat, cfg, reach)
             counts = {c: cfg.instances_per_category for c in TARGET_CATEGORIES}
             drafts = target_drafts(object_rng, cat, counts)
             placed: list[PlacedObject] = place_targets(object_rng, cat, slots, drafts, cfg)
@@ -354,9 +360,9 @@ def _single_room(
             room_ids = _room_ids(plan.types)
             skeleton = _structure(plan, room_ids, cfg)
             pieces = furnish_room(furniture_rng, cat, room, 0, spec["furniture"], [], cfg)
-            pieces = _repair(skeleton, pieces, room_ids, cat, cfg)
+            pieces, reach = _repair(skeleton, pieces, room_ids, cat, cfg)
             furniture = _furniture_records(pieces, room_ids, cat)
-            slots = make_slots(furniture, {room_ids[0]: room_type}, cat, cfg)
+            slots = make_slots(furniture, {room_ids[0]: room_type}, cat, cfg, reach)
             drafts = target_drafts(object_rng, cat, _target_counts(object_count))
             grid = make_grid(0.0, 0.0, width, depth, cfg.entropy_cell)
             placed, m_cells = place_by_entropy(object_rng, slots, drafts, grid, target, cfg)
