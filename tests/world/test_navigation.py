@@ -76,8 +76,10 @@ def test_fmm_distance_around_a_wall_is_the_detour(make_room):
     grid = NavGrid.from_scene(make_room(walls=[wall]))
     goal = grid.success_region((1.0, 1.0), 0.3)
     geodesic = grid.geodesic_distance((5.0, 1.0), goal)
-    # lower bound: straight to the inflated wall end (3, 3.25) and on to the goal region
-    via_corner = 2 * math.hypot(2.0, 2.25) - 0.3
+    # lower bound: straight to the inflated wall end (3, 3 + r) and on to the goal region, r the
+    # robot radius plus the half cell diagonal the grid keeps for rasterisation
+    inflation = 0.25 + RES * math.sqrt(0.5)
+    via_corner = 2 * math.hypot(2.0, 2.0 + inflation) - 0.3
     assert via_corner - RES <= geodesic <= via_corner + 0.15
     assert geodesic > 4.0 - 0.3 + 1.5  # far longer than the straight line through the wall
 

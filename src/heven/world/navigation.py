@@ -123,7 +123,9 @@ class NavGrid(FloorGrid):
         grid = Rasteriser(origin, res, (int(shape_xy[1]), int(shape_xy[0])))
         floor = grid.fill(floors + doors)
         occupied = ~floor | grid.fill(walls + furniture)
-        clearance = ndimage.distance_transform_edt(~occupied) * res
+        # Distances between cell centres underestimate the distance from a free cell's centre
+        # to an obstacle's true edge by up to half a cell diagonal: keep that much more.
+        clearance = ndimage.distance_transform_edt(~occupied) * res - res * math.sqrt(0.5)
         free = clearance > cfg.robot_radius
         log.debug("nav grid of %s: %s cells, %d free", scene.id, free.shape, int(free.sum()))
         return cls(free, origin, res, cfg)

@@ -1,0 +1,91 @@
+"""The oracle: the benchmark's upper bound. It knows the target (ground truth) and drives the
+shortest path into the target's success region with the same path follower and robot as every
+other method, then calls STOP."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from heven.agent.runtime.follower import FollowerConfig, FollowStatus, PathFollower
+from heven.core import Robot, motion_steps
+from heven.core.grid import FloorGrid
+from heven.world.navigation import NavGrid
+from heven.world.scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class OracleConfig:
+    """step_limit: benchmark steps after which the drive ends unfinished. observe_every: take a
+    camera frame every this many steps of motion (sensing cost, as an agent would pay it).
+    max_replans: new shortest paths allowed after the robot reports a blocked motion.
+    safety_margin: m, paths are planned for a robot this much wider than it is, so that the
+    follower's corner cutting and contact tolerances never touch an obstacle. goal_radius: m,
+    the oracle drives to floor within this distance of the target, inside the 1.0 m success
+    radius by more than the follower's arrival tolerance."""
+
+    step_limit: float = 500.0
+    safety_margin: float = 0.1
+    goal_radius: float = 0.8
+    observe_every: float = 1.0
+    max_replans: int = 20
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+
+@dataclass
+class Drive:
+    """What a drive did: poses (T, 3) [x, y, yaw] after every tick from the start, how it
+    ended ("stop" or "step_limit"), virtual seconds spent moving, and frames taken."""
+
+    trajectory: np.ndarray
+    end_reason: str
+    moving_seconds: float
+    frames: int
+    replans: int
+
+
+def planning_grid(scene: Scene, robot_radius: float, config: OracleConfig | None = None) -> NavGrid:
+    """The ground-truth grid the oracle plans on: obstacles inflated by the robot's radius plus
+    the safety margin."""
+    cfg = config or OracleConfig()
+    return NavGrid.from_scene(scene, robot_radius=robot_radius + cfg.safety_margin)
+
+
+def drive_to_region(
+    robot: Robot, grid: FloorGrid, goal: np.ndarray, config: OracleConfig | None = None
+) -> Drive:
+    """Drive `robot` along shortest paths on `grid` into the (H, W) bool `goal` region, then
+    STOP. Replans from the current pose whenever a motion is blocked."""
+    cfg = config or OracleConfig()
+    follower = PathFollower(cfg.follower)
+    start_time = robot.clock.now()
+    pose = robot.pose
+    poses = [pose.to_list()]
+    steps = since_frame = 0.0
+    frames = replans = 0
+    end_reason = "stop"
+    follower.set_path(grid.shortest_path(pose.xy, goal))
+    while not follower.arrived:
+        if steps >= cfg.step_limit:
+            end_reason = "step_limit"
+            break
+        if follower.status is FollowStatus.BLOCKED:
+            if replans >= cfg.max_replans:
+                log.warning("oracle gave up after %d replans", replans)
+                end_reason = "step_limit"
+                break
+            replans += 1
+            follower.set_path(grid.shortest_path(robot.pose.xy, goal))
+        result = robot.send_command(follower.command(robot.pose))
+        follower.report(result)
+        moved = motion_steps(result.distance, result.rotation)
+        steps, since_frame = steps + moved, since_frame + moved
+        if since_frame >= cfg.observe_every:
+            robot.observe()
+            frames, since_frame = frames + 1, 0.0
+        poses.append(result.pose.to_list())
+    return Drive(np.array(poses), end_reason, robot.clock.now() - start_time, frames, replans)
