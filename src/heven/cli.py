@@ -99,7 +99,7 @@ def _scenes_show(args: argparse.Namespace) -> int:
 
     scene = load_scene(args.scene)
     trajectory = np.loadtxt(args.trajectory, delimiter=",", ndmin=2) if args.trajectory else None
-    render_scene(scene, args.out, trajectory=trajectory, title=scene.id)
+    render_scene(scene, args.out, trajectory=trajectory, title=scene.id, highlight=args.highlight)
     _emit(args, {"png": str(args.out)}, f"wrote {args.out}")
     return 0
 
@@ -190,6 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("scene", type=Path)
     show.add_argument("--out", required=True, type=Path)
     show.add_argument("--trajectory", type=Path, help="CSV of x,y[,yaw] rows to draw")
+    show.add_argument("--highlight", help="id of a small object to ring (e.g. a target)")
 
     val = _add(scene_cmds, "validate", _scenes_validate, "check scene files")
     val.add_argument("scenes", nargs="+", type=Path)

@@ -1,0 +1,78 @@
+"""The `heven` command: exit codes, one-line errors, JSON output."""
+
+import json
+
+import pytest
+
+from heven.cli import main
+from heven.world.scene import load_scene
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["scenes", "generate", "--suite", "castle", "--out", "x"], "invalid choice: 'castle'"),
+        (["scenes", "generate", "--suite", "multi-room", "--seed", "-3", "--out", "x"], "-3"),
+        (["scenes", "generate", "--suite", "multi-room", "--seed", "abc", "--out", "x"], "abc"),
+        (["scenes", "generate", "--suite", "multi-room", "--count", "0", "--out", "x"], ">= 1"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(capsys, argv, needle):
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_malformed_scene_file_exits_2_naming_file_and_field(capsys, tmp_path, two_rooms_data):
+    two_rooms_data["furniture"][0]["box"]["size"][2] = -1.0
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(two_rooms_data))
+    code, out, err = run(capsys, "scenes", "validate", str(bad))
+    assert code == 2 and out == ""
+    assert err.strip().splitlines() == [
+        f"heven: error: {bad}: furniture.0.box.size.2: Input should be greater than 0"
+    ]
+
+
+def test_not_json_exits_2(capsys, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("rooms: []")
+    code, _, err = run(capsys, "scenes", "show", str(bad), "--out", str(tmp_path / "x.png"))
+    assert code == 2 and "bad.json: (json line 1)" in err
+
+
+def test_generate_validate_show_round_trip(capsys, tmp_path):
+    code, out, _ = run(
+        capsys, "scenes", "generate", "--suite", "single-room", "--count", "2", "--seed", "7",
+        "--out", str(tmp_path), "--json",
+    )  # fmt: skip
+    assert code == 0
+    paths = json.loads(out)["scenes"]
+    assert len(paths) == 2 and all(load_scene(p).meta["suite"] == "single-room" for p in paths)
+    code, out, _ = run(capsys, "scenes", "validate", *paths, "--json")
+    assert code == 0 and json.loads(out)["valid"] == 2
+    png = tmp_path / "room.png"
+    code, _, _ = run(capsys, "scenes", "show", paths[0], "--out", str(png))
+    assert code == 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_episodes_generate(capsys, tmp_path):
+    scenes = ["scenes", "generate", "--suite", "single-room", "--seed", "3"]
+    run(capsys, *scenes, "--out", str(tmp_path))
+    out_file = tmp_path / "episodes.jsonl"
+    code, out, _ = run(
+        capsys, "episodes", "generate", "--scenes", str(tmp_path), "--per-scene", "4",
+        "--seed", "1", "--out", str(out_file), "--json",
+    )  # fmt: skip
+    assert code == 0 and json.loads(out)["episodes"] == 4 and out_file.exists()
+    code, _, err = run(capsys, "episodes", "generate", "--scenes", str(tmp_path / "none"),
+                       "--out", str(out_file))  # fmt: skip
+    assert code == 2 and "not a folder of scene files" in err
