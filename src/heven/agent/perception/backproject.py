@@ -8,10 +8,12 @@ Box estimation (`estimate_box`), robust to mask bleeding onto the background and
 depth readings, as ConceptGraphs does with DBSCAN:
 1. outlier filter: points are linked when closer than `eps` (the larger of `cluster_eps` and
    `cluster_eps_spacing` times the median nearest-neighbour spacing, so that a sparse far
-   view still forms one cluster); the largest connected cluster is kept. That is DBSCAN with
-   min_samples = 1, the setting in which its clusters are exactly these components;
-2. yaw: the minimum-area rectangle of the kept points' footprint (shapely's oriented
-   envelope), folded into [-pi/4, pi/4) so that a box's yaw is unique;
+   view still forms one cluster); the largest connected cluster is kept, with every cluster
+   at least `min_cluster_fraction` as large (a table top seen at a grazing angle falls apart
+   into strips of similar size; stray points and bled background are small clusters). The
+   clusters are DBSCAN's with min_samples = 1;
+2. yaw: the minimum-area rectangle of the kept points' footprint (rotating calipers on the
+   convex hull), folded into [-pi/4, pi/4) so that a box's yaw is unique;
 3. extent: the `lower_percentile` / `upper_percentile` bounds of the points along the box's
    axes and z, at least `min_extent` on each axis.
 A partial view gives a partial box: only what was seen is bounded.
@@ -23,10 +25,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from heven.core import Box3D, CameraIntrinsics, InputError
 
@@ -37,6 +38,7 @@ class BoxEstimateConfig:
 
     cluster_eps: smallest link distance of the outlier filter.
     cluster_eps_spacing: link distance as a multiple of the median nearest-neighbour spacing.
+    min_cluster_fraction: clusters smaller than this fraction of the largest are outliers.
     lower_percentile / upper_percentile: the bounds kept along each axis.
     min_extent: smallest box side (a flat or single-pixel object still has a volume).
     min_points: fewer points after filtering give no box.
@@ -44,6 +46,7 @@ class BoxEstimateConfig:
 
     cluster_eps: float = 0.05
     cluster_eps_spacing: float = 2.5
+    min_cluster_fraction: float = 0.2
     lower_percentile: float = 2.0
     upper_percentile: float = 98.0
     min_extent: float = 0.02
@@ -56,6 +59,8 @@ class BoxEstimateConfig:
             raise InputError(f"box percentiles need 0 <= lower < upper <= 100: {self}")
         if self.min_points < 1:
             raise InputError(f"box estimation needs min_points >= 1, got {self.min_points}")
+        if not 0.0 <= self.min_cluster_fraction <= 1.0:
+            raise InputError(f"min_cluster_fraction must lie in [0, 1]: {self}")
 
 
 def backproject(
@@ -80,8 +85,9 @@ def backproject(
     return camera @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
 
 
-def largest_cluster(points: np.ndarray, config: BoxEstimateConfig) -> np.ndarray:
-    """The points (M, 3) of the largest eps-connected cluster of `points` (N, 3)."""
+def largest_clusters(points: np.ndarray, config: BoxEstimateConfig) -> np.ndarray:
+    """The points (M, 3) of the eps-connected clusters of `points` (N, 3) that hold at least
+    `min_cluster_fraction` of the points of the largest one."""
     if len(points) < 3:
         return points
     tree = cKDTree(points)
@@ -91,30 +97,45 @@ def largest_cluster(points: np.ndarray, config: BoxEstimateConfig) -> np.ndarray
     n = len(points)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
-    return points[labels == np.bincount(labels).argmax()]
+    sizes = np.bincount(labels)
+    return points[sizes[labels] >= config.min_cluster_fraction * sizes.max()]
 
 
-def footprint_yaw(points_xy: np.ndarray) -> float:
-    """Yaw of the minimum-area rectangle around (N, 2) points, in [-pi/4, pi/4)."""
-    envelope = shapely.oriented_envelope(shapely.MultiPoint(points_xy))
-    if not isinstance(envelope, shapely.Polygon):  # collinear or single point
-        coords = np.asarray(envelope.coords)
-        if len(coords) < 2:
-            return 0.0
-        edge = coords[-1] - coords[0]
-    else:
-        corners = np.asarray(envelope.exterior.coords)
-        edge = corners[1] - corners[0]
-    yaw = math.atan2(edge[1], edge[0])
+def _fold(yaw: float) -> float:
+    """A rectangle's edge direction folded into [-pi/4, pi/4) (its four edges are equivalent)."""
     return (yaw + math.pi / 4.0) % (math.pi / 2.0) - math.pi / 4.0
 
 
-def fit_box(points: np.ndarray, config: BoxEstimateConfig | None = None) -> Box3D | None:
-    """The oriented box of world points (N, 3) by footprint yaw and percentile bounds (steps 2
-    and 3 of the module docstring, no outlier filter), or None for fewer than min_points."""
+def footprint_yaw(points_xy: np.ndarray) -> float:
+    """Yaw of the minimum-area rectangle around (N, 2) points, in [-pi/4, pi/4).
+
+    The rectangle has a side along an edge of the convex hull (rotating calipers): each hull
+    edge direction is tried and the one giving the smallest bounding area wins. Collinear
+    points give the direction of their line, a single point 0."""
+    points_xy = np.asarray(points_xy, dtype=float)
+    spread = points_xy - points_xy.mean(axis=0)
+    try:
+        hull = points_xy[ConvexHull(points_xy).vertices]
+    except (QhullError, ValueError):  # fewer than 3 points, or all on one line
+        if len(points_xy) < 2 or not np.any(spread):
+            return 0.0
+        direction = np.linalg.svd(spread, full_matrices=False)[2][0]
+        return _fold(math.atan2(direction[1], direction[0]))
+    edges = np.roll(hull, -1, axis=0) - hull
+    angles = np.arctan2(edges[:, 1], edges[:, 0])
+    c, s = np.cos(angles), np.sin(angles)
+    along = hull @ np.stack([c, s])  # (H, E): hull points projected on each edge direction
+    across = hull @ np.stack([-s, c])
+    areas = np.ptp(along, axis=0) * np.ptp(across, axis=0)
+    return _fold(float(angles[int(np.argmin(areas))]))
+
+
+def fit_box(points: np.ndarray, config: BoxEstimateConfig | None = None) -> Box3D:
+    """The oriented box of world points (N >= 1, 3) by footprint yaw and percentile bounds
+    (steps 2 and 3 of the module docstring, no outlier filter)."""
     config = config or BoxEstimateConfig()
-    if len(points) < config.min_points:
-        return None
+    if len(points) == 0:
+        raise InputError("cannot fit a box to no points")
     yaw = footprint_yaw(points[:, :2])
     c, s = math.cos(yaw), math.sin(yaw)
     local = np.column_stack(
@@ -135,5 +156,5 @@ def estimate_box(points: np.ndarray, config: BoxEstimateConfig | None = None) ->
     """A robust oriented box around world points (N, 3), or None if too few survive filtering."""
     config = config or BoxEstimateConfig()
     points = np.asarray(points, dtype=float).reshape(-1, 3)
-    points = largest_cluster(points[np.all(np.isfinite(points), axis=1)], config)
-    return fit_box(points, config)
+    points = largest_clusters(points[np.all(np.isfinite(points), axis=1)], config)
+    return fit_box(points, config) if len(points) >= config.min_points else None

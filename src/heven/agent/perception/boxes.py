@@ -11,6 +11,12 @@ def _footprint(box: Box3D) -> shapely.Polygon:
     return shapely.Polygon(box.footprint())
 
 
+def grown(box: Box3D, margin: float) -> Box3D:
+    """`box` grown by `margin` metres on every side."""
+    size = tuple(v + 2.0 * margin for v in box.size)
+    return Box3D(box.center, size, box.yaw)  # type: ignore[arg-type]
+
+
 def volume(box: Box3D) -> float:
     """m^3."""
     return box.size[0] * box.size[1] * box.size[2]

@@ -10,10 +10,12 @@ object's points and `feature` the cosine similarity of the detection's embedding
 object's mean embedding. If the best similarity reaches `association_threshold` (and spatial
 overlap is at least `min_spatial`) the detection is fused into that object, else it starts a
 new one. After each observation, objects touched by it are merged with any other object whose
-box overlaps theirs by `merge_overlap` of the smaller volume and whose features agree by
-`merge_similarity` (two partial views of one sofa become one object; a book on a shelf stays a
-book and a shelf because their features disagree). An object enters `objects()` only after
-`min_detections` views.
+box coincides with theirs (IoU >= `merge_iou`: a view labelled "dresser" of a side table and
+the side table are one object, whatever the labels say), or whose box, both grown by
+`merge_margin`, overlaps theirs by `merge_overlap` of the smaller volume while their features
+agree by `merge_similarity` (two partial views of one desk become one object; a book on a shelf
+stays a book and a shelf because their features disagree and their boxes do not coincide). An
+object enters `objects()` only after `min_detections` views.
 
 Each object keeps label votes and attribute votes (summed detection scores), a box fitted to
 its voxel-downsampled points, its mean feature, its number of views and a confidence (mean
@@ -43,9 +45,9 @@ from heven.agent.perception.backproject import (
     BoxEstimateConfig,
     backproject,
     fit_box,
-    largest_cluster,
+    largest_clusters,
 )
-from heven.agent.perception.boxes import overlap_ratio
+from heven.agent.perception.boxes import box_iou, grown, overlap_ratio
 from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
 from heven.core import Box3D, Detection, Frame, InputError, Observation
 from heven.core.io import write_bytes_atomic
@@ -54,6 +56,12 @@ log = logging.getLogger(__name__)
 
 MAP_FORMAT = "heven-object-map"
 MAP_VERSION = 1
+
+# An object's point index (k-d tree) is rebuilt once its points outnumber the indexed ones by
+# this factor; until then the indexed subset stands for the object (fusing seldom adds much).
+_TREE_GROWTH = 1.25
+# Voxel indices are packed 21 bits per axis into one int64 key: +-2^20 voxels per axis.
+_VOXEL_OFFSET = 1 << 20
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,8 +73,10 @@ class FusionConfig:
     overlap_radius: a detection point counts as overlapping an object within this distance.
     spatial_weight / feature_weight / association_threshold / min_spatial: the association
         rule of the module docstring.
-    merge_overlap: box intersection over the smaller volume for two objects to merge.
-    merge_similarity: cosine similarity of features for two objects to merge.
+    merge_iou: box IoU at which two objects merge whatever their labels (a mislabelled view).
+    merge_overlap / merge_similarity / merge_margin: two objects whose features agree by
+        merge_similarity (cosine) merge when their boxes, grown by merge_margin on every side,
+        overlap by merge_overlap of the smaller volume.
     min_detections: views an object needs before it is reported.
     max_pose_jump: a frame whose pose moved more than this since the previous observation is
         not fused (the jump is counted).
@@ -74,14 +84,16 @@ class FusionConfig:
 
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
     voxel_size: float = 0.025
-    max_points_per_detection: int = 1500
+    max_points_per_detection: int = 800
     overlap_radius: float = 0.08
     spatial_weight: float = 1.0
     feature_weight: float = 1.0
     association_threshold: float = 1.4
     min_spatial: float = 0.2
+    merge_iou: float = 0.5
     merge_overlap: float = 0.5
     merge_similarity: float = 0.7
+    merge_margin: float = 0.05
     min_detections: int = 2
     max_pose_jump: float = 1.0
 
@@ -89,8 +101,9 @@ class FusionConfig:
         positive = (self.voxel_size, self.overlap_radius, self.max_pose_jump)
         if min(positive) <= 0 or self.max_points_per_detection < 1 or self.min_detections < 1:
             raise InputError(f"fusion sizes, radii and counts must be positive: {self}")
-        if not 0.0 <= self.merge_overlap <= 1.0 or not 0.0 <= self.min_spatial <= 1.0:
-            raise InputError(f"merge_overlap and min_spatial must lie in [0, 1]: {self}")
+        fractions = (self.merge_iou, self.merge_overlap, self.min_spatial)
+        if not all(0.0 <= f <= 1.0 for f in fractions) or self.merge_margin < 0:
+            raise InputError(f"merge fractions and min_spatial lie in [0, 1], margin >= 0: {self}")
 
     @classmethod
     def from_dict(cls, data: dict) -> FusionConfig:
@@ -126,12 +139,13 @@ def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     """Mean point per occupied voxel of side `voxel`: (N, 3) -> (M, 3) float32, M <= N."""
     if len(points) == 0:
         return np.zeros((0, 3), np.float32)
-    keys = np.floor(points / voxel).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    cells = np.floor(points / voxel).astype(np.int64) + _VOXEL_OFFSET
+    keys = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+    _, inverse = np.unique(keys, return_inverse=True)
     inverse = inverse.reshape(-1)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse, points)
-    return (sums / counts[:, None]).astype(np.float32)
+    counts = np.bincount(inverse)
+    sums = [np.bincount(inverse, weights=points[:, axis]) for axis in range(3)]
+    return (np.column_stack(sums) / counts[:, None]).astype(np.float32)
 
 
 def _unit(vector: np.ndarray) -> np.ndarray:
@@ -206,11 +220,10 @@ class MapObject:
 
 @dataclass(frozen=True, slots=True)
 class _Seen:
-    """A usable detection of the current frame: its filtered points, box and unit feature."""
+    """A usable detection of the current frame: its filtered, downsampled points and feature."""
 
     detection: Detection
     points: np.ndarray
-    box: Box3D
     feature: np.ndarray
 
 
@@ -230,6 +243,7 @@ class ObjectMap:
         self._objects: dict[int, MapObject] = {}
         self._trees: dict[int, cKDTree] = {}  # per object id, built on demand
         self._bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # per object id, (3,) x 2
+        self._stale: set[int] = set()  # ids of objects whose box must be refitted
         self._next_id = 1
         self._last_xy: tuple[float, float] | None = None
 
@@ -240,8 +254,16 @@ class ObjectMap:
         return [o for o in self.all_objects() if o.n_views >= self.config.min_detections]
 
     def all_objects(self) -> list[MapObject]:
-        """Every object, including those seen fewer than `min_detections` times, by id."""
-        return [self._objects[i] for i in sorted(self._objects)]
+        """Every object, including those seen fewer than `min_detections` times, by id.
+        (Boxes are refitted to new points when the map is queried.)"""
+        return [self._fitted(self._objects[i]) for i in sorted(self._objects)]
+
+    def _fitted(self, obj: MapObject) -> MapObject:
+        """`obj` with its box fitted to its current points."""
+        if obj.id in self._stale:
+            obj.box = fit_box(obj.points, self.config.box)
+            self._stale.discard(obj.id)
+        return obj
 
     def __len__(self) -> int:
         return len(self.objects())
@@ -290,7 +312,7 @@ class ObjectMap:
         if len(points) == 0:
             self.stats.no_depth += 1
             return None
-        points = largest_cluster(points, self.config.box)
+        points = largest_clusters(points, self.config.box)
         if len(points) < self.config.box.min_points:
             self.stats.too_few_points += 1
             return None
@@ -301,14 +323,13 @@ class ObjectMap:
         for detection in detections:
             points = self._usable_points(frame, detection)
             if points is not None:
-                box = fit_box(points, self.config.box)
-                usable.append((detection, voxel_downsample(points, self.config.voxel_size), box))
+                usable.append((detection, voxel_downsample(points, self.config.voxel_size)))
         if not usable:
             return []
         features = self._feature_model().embed_detections(frame, [u[0] for u in usable])
         return [
-            _Seen(det, pts, box, _unit(np.asarray(feat, dtype=np.float32)))
-            for (det, pts, box), feat in zip(usable, features, strict=True)
+            _Seen(det, pts, _unit(np.asarray(feat, dtype=np.float32)))
+            for (det, pts), feat in zip(usable, features, strict=True)
         ]
 
     def _feature_model(self) -> DetectionEmbedder:
@@ -319,22 +340,20 @@ class ObjectMap:
     def _spatial(self, points: np.ndarray, obj: MapObject) -> float:
         """Fraction of `points` (N, 3) within overlap_radius of the object's points."""
         tree = self._trees.get(obj.id)
-        if tree is None:
+        if tree is None or tree.n * _TREE_GROWTH < len(obj.points):
             tree = self._trees[obj.id] = cKDTree(obj.points)
         distances, _ = tree.query(points, k=1, distance_upper_bound=self.config.overlap_radius)
         return float(np.mean(np.isfinite(distances)))
 
     def _near(self, points: np.ndarray, margin: float) -> list[MapObject]:
         """Objects whose points' axis-aligned bounds come within `margin` of those of `points`."""
+        if not self._objects:
+            return []
         low, high = points.min(axis=0) - margin, points.max(axis=0) + margin
-        near = []
-        for obj in self._objects.values():
-            bounds = self._bounds.get(obj.id)
-            if bounds is None:
-                bounds = self._bounds[obj.id] = (obj.points.min(axis=0), obj.points.max(axis=0))
-            if np.all(bounds[0] <= high) and np.all(bounds[1] >= low):
-                near.append(obj)
-        return near
+        ids = list(self._bounds)
+        lows, highs = (np.array([self._bounds[i][k] for i in ids]) for k in (0, 1))
+        hits = np.all(lows <= high, axis=1) & np.all(highs >= low, axis=1)
+        return [self._objects[ids[k]] for k in np.flatnonzero(hits)]
 
     def _associate(self, seen: _Seen) -> int:
         cfg = self.config
@@ -351,11 +370,11 @@ class ObjectMap:
         if best is None or best_score < cfg.association_threshold:
             best = MapObject(
                 id=self._next_id,
-                box=seen.box,
+                box=fit_box(seen.points, self.config.box),
                 points=seen.points,
                 feature_sum=np.zeros_like(seen.feature),
             )
-            self._objects[best.id] = best
+            self._add(best)
             self._next_id += 1
             self.stats.created += 1
         else:
@@ -367,34 +386,47 @@ class ObjectMap:
 
     def _set_points(self, obj: MapObject, points: np.ndarray) -> None:
         obj.points = voxel_downsample(points, self.config.voxel_size)
-        obj.box = fit_box(obj.points, self.config.box) or obj.box
-        self._forget_index(obj.id)
+        self._bounds[obj.id] = (obj.points.min(axis=0), obj.points.max(axis=0))
+        self._stale.add(obj.id)
 
-    def _forget_index(self, object_id: int) -> None:
-        self._trees.pop(object_id, None)
-        self._bounds.pop(object_id, None)
+    def _add(self, obj: MapObject) -> None:
+        self._objects[obj.id] = obj
+        self._bounds[obj.id] = (obj.points.min(axis=0), obj.points.max(axis=0))
+
+    def _remove(self, object_id: int) -> None:
+        del self._objects[object_id]
+        for cache in (self._trees, self._bounds):
+            cache.pop(object_id, None)
+        self._stale.discard(object_id)
 
     def _merge(self, touched: set[int]) -> None:
-        """Merge each touched object with overlapping objects whose features agree."""
-        cfg = self.config
+        """Merge each touched object with every object it should merge with (`_same`)."""
         pending = sorted(touched)
         while pending:
             obj = self._objects.get(pending.pop())
             if obj is None:
                 continue
-            for other in self._near(obj.points, 0.0):
-                if other.id == obj.id:
-                    continue
-                agree = float(obj.feature @ other.feature) >= cfg.merge_similarity
-                if agree and overlap_ratio(obj.box, other.box) >= cfg.merge_overlap:
+            for other in self._near(obj.points, self.config.merge_margin):
+                if other.id != obj.id and self._same(obj, other):
                     keep, gone = (obj, other) if obj.id < other.id else (other, obj)
                     keep.absorb(gone)
                     self._set_points(keep, np.vstack([keep.points, gone.points]))
-                    del self._objects[gone.id]
-                    self._forget_index(gone.id)
+                    self._remove(gone.id)
                     self.stats.merged += 1
                     pending.append(keep.id)
                     break
+
+    def _same(self, a: MapObject, b: MapObject) -> bool:
+        """Whether two objects are one: their boxes coincide (IoU >= merge_iou) whatever their
+        labels, or their features agree and their boxes, grown by merge_margin, overlap."""
+        cfg = self.config
+        box_a, box_b = self._fitted(a).box, self._fitted(b).box
+        if box_iou(box_a, box_b) >= cfg.merge_iou:
+            return True
+        if float(a.feature @ b.feature) < cfg.merge_similarity:
+            return False
+        grown_a, grown_b = grown(box_a, cfg.merge_margin), grown(box_b, cfg.merge_margin)
+        return overlap_ratio(grown_a, grown_b) >= cfg.merge_overlap
 
     # ------------------------------------------------------------------ persistence
 
@@ -477,7 +509,7 @@ class ObjectMap:
                     n_views=int(entry["n_views"]),
                     score_sum=float(entry["score_sum"]),
                 )
-                result._objects[obj.id] = obj
+                result._add(obj)
         except (KeyError, TypeError, IndexError) as err:
             raise InputError(f"{path}: malformed object map: {err!r}") from None
         return result
