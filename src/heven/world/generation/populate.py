@@ -258,8 +258,8 @@ def place_targets(
 ) -> list[PlacedObject]:
     """Each draft on a slot drawn with weight P(furniture category | object category) x room
     affinity x a share of the furniture's surfaces, halved for every instance of the same
-    category already on that piece (distractors spread out). Raises PlacementError if an
-    instance fits nowhere."""
+    category already on that piece (distractors spread out); if no such surface takes it,
+    any surface it fits on. Raises PlacementError if an instance fits nowhere."""
     furniture_slots: dict[str, int] = {}
     for s in slots:
         furniture_slots[s.furniture] = furniture_slots.get(s.furniture, 0) + 1
@@ -278,19 +278,23 @@ def place_targets(
                 for s in slots
             ]
         )
-        if weights.sum() <= 0:  # nothing plausible: anywhere it fits
-            weights = np.array(
-                [
-                    1.0 if _fits_height(s, draft.size) and _fits_area(s, draft.size) else 0.0
-                    for s in slots
-                ]
-            )
+        fits = np.array(
+            [
+                1.0 if _fits_height(s, draft.size) and _fits_area(s, draft.size) else 0.0
+                for s in slots
+            ]
+        )
         result = None
-        while result is None and weights.sum() > 0:
-            k = int(rng.choice(len(slots), p=weights / weights.sum()))
-            result = try_place(rng, slots[k], draft, cfg, reach=cfg.target_reach)
-            if result is None:
-                weights[k] = 0.0
+        # the plausible surfaces first; if none takes it, the other surfaces it fits on
+        for stage in (weights, np.where(weights > 0, 0.0, fits)):
+            tried = stage.copy()
+            while result is None and tried.sum() > 0:
+                k = int(rng.choice(len(slots), p=tried / tried.sum()))
+                result = try_place(rng, slots[k], draft, cfg, reach=cfg.target_reach)
+                if result is None:
+                    tried[k] = 0.0
+            if result is not None:
+                break
         if result is None:
             raise PlacementError(f"no room for {draft.id} on any surface")
         key = (result.slot.furniture, draft.category)
