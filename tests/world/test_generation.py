@@ -263,6 +263,17 @@ def test_single_room_has_one_room_and_the_requested_object_count():
     assert scene.meta["object_count"] == 23
 
 
+def test_single_room_parameters_drawn_per_scene_when_not_given():
+    cfg = SingleRoomConfig(object_count=None, spatial_entropy=None, settle=False, clutter=False)
+    scenes = list(generate_scenes("single-room", 2, 1, cfg))
+    for scene in scenes:
+        n = scene.meta["object_count"]
+        assert 20 <= n <= 100 and n % 10 == 0
+        assert len(scene.objects) == n
+        assert 0.0 <= scene.meta["spatial_entropy"]["target"] <= 1.0
+    assert scenes[0].meta["object_count"] != scenes[1].meta["object_count"]
+
+
 def test_single_room_furniture_does_not_depend_on_the_parameters():
     a = generate_scene(
         "single-room", 9, SingleRoomConfig(object_count=20, spatial_entropy=0.1, settle=False)
