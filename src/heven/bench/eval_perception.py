@@ -24,6 +24,7 @@ occupied), `agreement` the share it holds as free.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -101,11 +102,12 @@ def _ratio(numerator: int, denominator: int) -> float | None:
 
 
 def evaluate_objects(
-    scene: Scene, object_map: ObjectMap, config: PerceptionEvalConfig | None = None
+    scene: Scene, found: Sequence[MapObject], config: PerceptionEvalConfig | None = None
 ) -> dict:
-    """Recall, precision and mean IoU for furniture and small objects (module docstring)."""
+    """Recall, precision and mean IoU of map objects for furniture and small objects, and
+    recall per size class (module docstring)."""
     config = config or PerceptionEvalConfig()
-    truths, found = _truths(scene, config), object_map.objects()
+    truths, found = _truths(scene, config), list(found)
     matches = match_objects(truths, found, config)
     furniture_labels = set(catalogue().categories("furniture")) | {
         f.category for f in scene.furniture
@@ -180,17 +182,23 @@ def evaluate_rooms(scene: Scene, rooms: RoomMap, truth: NavGrid | None = None) -
 
 
 def evaluate_free_space(
-    scene: Scene, occupancy: OccupancyMap, truth: NavGrid | None = None
+    scene: Scene,
+    known: np.ndarray,
+    free: np.ndarray,
+    origin: np.ndarray,
+    resolution: float,
+    truth: NavGrid | None = None,
 ) -> dict:
-    """Coverage and agreement of the agent's map with the true free space (module docstring)."""
+    """Coverage and agreement (module docstring) of an agent's grid: `known` and `free` (H, W)
+    bool, its lower-left corner at world `origin` (2,), cells `resolution` m wide."""
     truth = truth or NavGrid.from_scene(scene)
     rows, cols = np.nonzero(truth.free)
     centres = truth.to_world(np.column_stack([rows, cols]))
-    known = _sample(occupancy.known, occupancy.origin, occupancy.resolution, centres)
-    free = _sample(occupancy.free, occupancy.origin, occupancy.resolution, centres)
+    seen = _sample(np.asarray(known, bool), origin, resolution, centres)
+    held_free = _sample(np.asarray(free, bool), origin, resolution, centres)
     return {
-        "coverage": _ratio(int(known.sum()), len(centres)),
-        "agreement": _ratio(int(free.sum()), len(centres)),
+        "coverage": _ratio(int(seen.sum()), len(centres)),
+        "agreement": _ratio(int(held_free.sum()), len(centres)),
     }
 
 
@@ -204,7 +212,7 @@ def evaluate_perception(
     """Everything above for one scene (the view the robot explored) as a JSON-ready dict:
     "furniture", "objects" (with "by_size_class"), "map" (objects, size in MB), and "rooms"
     and "free_space" when the agent's room map and occupancy map are given."""
-    result = evaluate_objects(scene, object_map, config)
+    result = evaluate_objects(scene, object_map.objects(), config)
     result["map"] = {
         "objects": len(object_map.objects()),
         "size_mb": object_map.size_bytes() / 1e6,
@@ -214,5 +222,7 @@ def evaluate_perception(
     if rooms is not None:
         result["rooms"] = evaluate_rooms(scene, rooms, truth)
     if occupancy is not None:
-        result["free_space"] = evaluate_free_space(scene, occupancy, truth)
+        result["free_space"] = evaluate_free_space(
+            scene, occupancy.known, occupancy.free, occupancy.origin, occupancy.resolution, truth
+        )
     return result
