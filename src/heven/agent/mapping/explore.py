@@ -8,9 +8,11 @@
 3. plan on the map's `FloorGrid`: pick the cheapest frontier that is not blacklisted, follow the
    shortest path to its goal with the `PathFollower`, observing every `observe_every` ticks
    and re-selecting the frontier every `replan_every` ticks (the map has changed);
-4. on arrival, look around if enough unknown area lies within sensor range, and blacklist the
-   goal (it was visited); when blocked, observe and replan, blacklisting the goal after
-   `max_blocked` collisions on the way to it or when no path leads there;
+4. on arrival, turn to face the frontier's centroid, and look around if enough unknown area
+   lies within sensor range; a goal reached `max_visits` times is blacklisted. When blocked,
+   back off (`backoff_ticks` ticks in reverse at `backoff_speed`, until that is blocked too),
+   observe and replan, blacklisting the goal after `max_blocked` collisions on the way to it;
+   a goal that no path leads to is blacklisted at once;
 5. stop when no reachable frontier is left ("explored") or the step budget is spent
    ("budget"). Steps are `core.motion_steps` of every tick's motion.
 
@@ -33,7 +35,15 @@ from heven.agent.mapping.frontiers import Frontier, FrontierConfig, find_frontie
 from heven.agent.mapping.occupancy import OccupancyConfig, OccupancyMap
 from heven.agent.mapping.rooms import RoomConfig, RoomMap, segment_rooms
 from heven.agent.runtime.follower import FollowerConfig, FollowStatus, PathFollower
-from heven.core import InputError, Observation, Robot, VelocityCommand, motion_steps
+from heven.core import (
+    InputError,
+    MotionResult,
+    Observation,
+    Robot,
+    VelocityCommand,
+    motion_steps,
+    wrap_angle,
+)
 from heven.core.grid import FloorGrid
 
 log = logging.getLogger(__name__)
@@ -56,21 +66,28 @@ class ExploreConfig:
     look_around: turn a full circle at the start and on arrival at a frontier goal when at
         least `look_around_gain` m² of unknown area lies within the frontier's sensor range.
     turn_rate: rad/s of the look-around turn. max_blocked: collisions on the way to one goal
-        before it is blacklisted.
+        before it is blacklisted; max_visits: arrivals at one goal before it is blacklisted.
+        facing_tolerance: rad, heading error at which turning to face a frontier stops.
+        backoff_ticks, backoff_speed (m/s): the reverse after a
+        collision.
     """
 
     occupancy: OccupancyConfig = field(default_factory=OccupancyConfig)
     frontiers: FrontierConfig = field(default_factory=FrontierConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
     rooms: RoomConfig = field(default_factory=RoomConfig)
-    planning_radius: float = 0.3
+    planning_radius: float = 0.32
     step_budget: float = 2000.0
-    observe_every: int = 6
+    observe_every: int = 10
     replan_every: int = 40
     look_around: bool = True
     look_around_gain: float = 2.0
     turn_rate: float = 1.0
     max_blocked: int = 3
+    max_visits: int = 2
+    facing_tolerance: float = 0.3
+    backoff_ticks: int = 8
+    backoff_speed: float = 0.2
 
     def __post_init__(self) -> None:
         if self.observe_every < 1 or self.replan_every < 1 or self.max_blocked < 1:
@@ -111,6 +128,7 @@ class _Explorer:
         self.trajectory = [(now, pose.x, pose.y, pose.yaw)]
         self.blacklist: list[np.ndarray] = []
         self.blocked_at: list[np.ndarray] = []  # goals of collisions since the last arrival
+        self.visits: list[np.ndarray] = []  # goals arrived at
         self.counts = dict.fromkeys(
             ("observations", "goals_reached", "blacklisted", "collisions", "replans"), 0
         )
@@ -128,10 +146,13 @@ class _Explorer:
 
     def act(self, command: VelocityCommand) -> FollowStatus:
         result = self.robot.send_command(command)
+        self._account(result)
+        return self.follower.report(result)
+
+    def _account(self, result: MotionResult) -> None:
         self.steps += motion_steps(result.distance, result.rotation)
         pose = result.pose
         self.trajectory.append((result.time, pose.x, pose.y, pose.yaw))
-        return self.follower.report(result)
 
     def look_around(self) -> None:
         """Turn a full circle in place, observing every `observe_every` ticks."""
@@ -143,6 +164,33 @@ class _Explorer:
             if step < 1e-6:
                 break  # the robot cannot turn here
             turned, ticks = turned + step, ticks + 1
+            if ticks % self.config.observe_every == 0:
+                self.observe()
+        self.observe()
+
+    def back_off(self) -> None:
+        """Reverse away from a collision for `backoff_ticks` ticks (or until blocked again),
+        then observe."""
+        for _ in range(self.config.backoff_ticks):
+            if self.out_of_steps:
+                break
+            result = self.robot.send_command(VelocityCommand(-self.config.backoff_speed, 0.0))
+            self._account(result)
+            if result.blocked:
+                break
+        self.observe()
+
+    def face(self, point: np.ndarray) -> None:
+        """Turn in place towards the world point (2,), then observe."""
+        pose = self.robot.pose
+        heading = math.atan2(point[1] - pose.y, point[0] - pose.x)
+        error, ticks = wrap_angle(heading - pose.yaw), 0
+        while abs(error) >= self.config.facing_tolerance and not self.out_of_steps:
+            self.act(VelocityCommand(0.0, math.copysign(self.config.turn_rate, error)))
+            remaining = wrap_angle(heading - self.robot.pose.yaw)
+            if abs(remaining) >= abs(error):
+                break  # no progress: the robot cannot turn here
+            error, ticks = remaining, ticks + 1
             if ticks % self.config.observe_every == 0:
                 self.observe()
         self.observe()
@@ -177,7 +225,7 @@ class _Explorer:
             if tick % self.config.observe_every == 0:
                 self.observe()
             if status is FollowStatus.BLOCKED:
-                self.observe()
+                self.back_off()
                 return "blocked"
         return "replan"
 
@@ -194,20 +242,24 @@ class _Explorer:
             self.counts["replans"] += 1
             if outcome == "arrived":
                 self.counts["goals_reached"] += 1
-                self._ban(frontier.goal)
+                self._count_failure(self.visits, frontier.goal, self.config.max_visits)
                 self.blocked_at.clear()
+                self.face(frontier.centroid)
                 if self.config.look_around and frontier.gain >= self.config.look_around_gain:
                     self.look_around()
             elif outcome == "unreachable":
                 self._ban(frontier.goal)
             elif outcome == "blocked":
                 self.counts["collisions"] += 1
-                self.blocked_at.append(frontier.goal)
-                radius = self.config.frontiers.blacklist_radius
-                near = [p for p in self.blocked_at if np.linalg.norm(p - frontier.goal) <= radius]
-                if len(near) >= self.config.max_blocked:
-                    self._ban(frontier.goal)
+                self._count_failure(self.blocked_at, frontier.goal, self.config.max_blocked)
         return "budget"
+
+    def _count_failure(self, events: list[np.ndarray], goal: np.ndarray, limit: int) -> None:
+        """Record an event at `goal`; ban the goal once `limit` events lie near it."""
+        events.append(np.asarray(goal, dtype=float))
+        radius = self.config.frontiers.blacklist_radius
+        if sum(np.linalg.norm(p - goal) <= radius for p in events) >= limit:
+            self._ban(goal)
 
     def _ban(self, goal: np.ndarray) -> None:
         self.blacklist.append(np.asarray(goal, dtype=float))

@@ -1,10 +1,12 @@
 """Frontiers: the edges between seen free floor and the unknown, and which one to visit next.
 
 A frontier cell is a free cell of the occupancy map with an unknown 8-neighbour. Frontier cells
-are clustered into 8-connected components; components smaller than `min_cells` are dropped.
-Each cluster gets a goal: the traversable cell within `goal_reach` of the cluster that is
-geodesically nearest to the robot on the map's `FloorGrid` (clusters with no reachable goal are
-dropped). A cluster is then ranked by its cost:
+are clustered into 8-connected components; components smaller than `min_cells` are dropped,
+and larger ones are cut into pieces by square tiles `segment_length` wide, so that a long
+frontier (the edge of what was seen through a door) offers several goals, each near the part
+it explores. Each piece (a "frontier" below) gets a goal: the traversable cell within
+`goal_reach` of the piece that is geodesically nearest to the robot on the map's `FloorGrid`
+(pieces with no reachable goal are dropped). A frontier is then ranked by its cost:
 
 - "nearest": the geodesic distance to its goal (Yamauchi's nearest-frontier policy);
 - "gain": that distance minus `gain_weight` times its information gain, the unknown area
@@ -33,13 +35,15 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 class FrontierConfig:
     """Frontier clustering and selection.
 
-    min_cells: smallest cluster kept, cells. goal_reach: m, how far from its cluster a goal
+    min_cells: smallest cluster kept, cells. segment_length: m, side of the tiles that cut
+    clusters into frontiers. goal_reach: m, how far from its cluster a goal
     may lie. strategy: "nearest" or "gain" (see the module docstring). sensor_range: m, radius
     of the information-gain disc. gain_weight: m of travel one m² of unknown area is worth.
     blacklist_radius: m.
     """
 
     min_cells: int = 8
+    segment_length: float = 1.5
     goal_reach: float = 0.8
     strategy: Literal["nearest", "gain"] = "nearest"
     sensor_range: float = 3.0
@@ -51,18 +55,25 @@ class FrontierConfig:
             raise InputError(
                 f"frontier strategy must be 'nearest' or 'gain', not {self.strategy!r}"
             )
-        if self.min_cells < 1 or self.goal_reach < 0 or self.sensor_range <= 0:
+        if (
+            self.min_cells < 1
+            or self.goal_reach < 0
+            or min(self.sensor_range, self.segment_length) <= 0
+        ):
             raise InputError(
-                "frontier config needs min_cells >= 1, goal_reach >= 0 and sensor_range > 0"
+                "frontier config needs min_cells >= 1, goal_reach >= 0, sensor_range > 0 "
+                "and segment_length > 0"
             )
 
 
 @dataclass(frozen=True)
 class Frontier:
-    """One frontier cluster: its cells (K, 2) (row, col), the goal (2,) world xy, the geodesic
-    distance to the goal (m), the unknown area near the goal (m²) and the ranking cost."""
+    """One frontier (a cluster piece): its cells (K, 2) (row, col), their centroid (2,) world
+    xy, the goal (2,) world xy, the geodesic distance to the goal (m), the unknown area near
+    the goal (m²) and the ranking cost."""
 
     cells: np.ndarray
+    centroid: np.ndarray
     goal: np.ndarray
     distance: float
     gain: float
@@ -98,6 +109,7 @@ def find_frontiers(
     labels[sizes[labels] < cfg.min_cells] = 0
     if not labels.any():
         return []
+    labels = _cut_into_tiles(labels, max(1, round(cfg.segment_length / grid.resolution)))
     distance_to_robot = _distance_from(grid, position)
     # for every cell, the nearest frontier cell (its label) and how far it is
     gap, nearest = ndimage.distance_transform_edt(labels == 0, return_indices=True)
@@ -120,9 +132,11 @@ def find_frontiers(
         distance = float(distance_to_robot[cell[0], cell[1]])
         gain = _unknown_area(unknown, cell, cfg.sensor_range, grid.resolution)
         cost = distance - cfg.gain_weight * gain if cfg.strategy == "gain" else distance
+        cells = np.argwhere(labels == owners[index])
         frontiers.append(
             Frontier(
-                cells=np.argwhere(labels == owners[index]),
+                cells=cells,
+                centroid=grid.to_world(cells.mean(axis=0)),
                 goal=grid.to_world(cell),
                 distance=distance,
                 gain=gain,
@@ -143,6 +157,19 @@ def select_frontier(
         if not (np.linalg.norm(banned - frontier.goal, axis=1) <= cfg.blacklist_radius).any():
             return frontier
     return None
+
+
+def _cut_into_tiles(labels: np.ndarray, tile: int) -> np.ndarray:
+    """Labels (H, W) int with every labelled region split by square tiles of `tile` cells:
+    a new label 1..K per (region, tile) pair, 0 stays 0."""
+    rows, cols = np.nonzero(labels)
+    tiles_per_row = labels.shape[1] // tile + 1
+    keys = labels[rows, cols].astype(np.int64) * (labels.shape[0] // tile + 1) + rows // tile
+    keys = keys * tiles_per_row + cols // tile
+    _, pieces = np.unique(keys, return_inverse=True)
+    result = np.zeros_like(labels)
+    result[rows, cols] = pieces + 1
+    return result
 
 
 def _distance_from(grid: FloorGrid, position: np.ndarray) -> np.ndarray:

@@ -283,12 +283,16 @@ class OccupancyMap:
 
     def _ray_samples(self, ends: np.ndarray, origin: np.ndarray) -> np.ndarray:
         """Samples (M, 3) along the rays from the camera centre `origin` (3,) to the points
-        `ends` (R, 3), every `ray_step` metres, stopping one cell short of each point."""
+        `ends` (R, 3), every `ray_step` metres, stopping one cell short of each point and where
+        a rising ray leaves the band (samples above it carry no evidence)."""
         cfg = self.config
         step = cfg.ray_step or cfg.resolution
         offsets = ends - origin
         lengths = np.linalg.norm(offsets, axis=1)
         reach = lengths - cfg.resolution
+        rising = offsets[:, 2] > 0
+        to_top = (cfg.band_top - origin[2]) * lengths[rising] / offsets[rising, 2]
+        reach[rising] = np.minimum(reach[rising], to_top)
         count = int(np.ceil(reach.max() / step)) if reach.size and reach.max() > 0 else 0
         if count == 0:
             return np.empty((0, 3))
@@ -306,8 +310,11 @@ class OccupancyMap:
         cfg = self.config
         samples = self._ray_samples(ray_ends, origin)
         footprint = self._footprint(pose)
-        everything = np.vstack([points[:, :2], samples[:, :2], footprint])
-        self._grow_to(everything.min(axis=0), everything.max(axis=0))
+        # the samples lie between the camera and the points
+        extremes = np.vstack(
+            [points[:, :2].min(axis=0), points[:, :2].max(axis=0), origin[:2], footprint]
+        )
+        self._grow_to(extremes.min(axis=0), extremes.max(axis=0))
 
         z = points[:, 2]
         in_band = (z >= cfg.floor_band) & (z < cfg.band_top)

@@ -33,7 +33,7 @@ from heven.core.observation import STOP_COMMAND
 class FollowerConfig:
     """Pure-pursuit parameters: lengths in m, speeds in m/s and rad/s, angles in rad."""
 
-    lookahead: float = 0.5
+    lookahead: float = 0.4
     max_linear: float = 0.5
     min_linear: float = 0.1
     max_angular: float = 1.0
