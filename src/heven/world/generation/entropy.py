@@ -183,13 +183,7 @@ def _usable_area(piece: shapely.Geometry, slot: Slot, reach: float, step: float 
     inside = shapely.contains_xy(piece, gx, gy)
     if not inside.any():
         return 0.0
-    px, py = gx[inside], gy[inside]
-    rm = slot.reach
-    cols = np.floor((px - rm.origin[0]) / rm.resolution).astype(int)
-    rows = np.floor((py - rm.origin[1]) / rm.resolution).astype(int)
-    ok = (rows >= 0) & (rows < rm.distance.shape[0]) & (cols >= 0) & (cols < rm.distance.shape[1])
-    near = np.zeros(len(px), dtype=bool)
-    near[ok] = rm.distance[rows[ok], cols[ok]] <= reach
+    near = slot.reach.distances(gx[inside], gy[inside]) <= reach
     return area * float(near.mean())
 
 

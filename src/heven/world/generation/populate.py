@@ -20,6 +20,8 @@ from heven.world.generation.config import PlacementConfig
 
 _INSIDE_MARGIN = 0.03
 _TRIES = 30
+#: spacing of the candidate centres on a surface for objects that must be within reach
+_LATTICE = 0.05
 
 
 class PlacementError(HevenError):
@@ -35,6 +37,16 @@ class ReachMap:
     origin: tuple[float, float]
     resolution: float
     distance: np.ndarray
+
+    def distances(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """`distance_at` for arrays of points (inf outside the grid)."""
+        cols = np.floor((np.asarray(xs) - self.origin[0]) / self.resolution).astype(int)
+        rows = np.floor((np.asarray(ys) - self.origin[1]) / self.resolution).astype(int)
+        h, w = self.distance.shape
+        inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+        out = np.full(rows.shape, np.inf)
+        out[inside] = self.distance[rows[inside], cols[inside]]
+        return out
 
     def distance_at(self, x: float, y: float) -> float:
         col = math.floor((x - self.origin[0]) / self.resolution)
@@ -62,10 +74,34 @@ class Slot:
     yaw: float
     placed: list[shapely.Polygon] = field(default_factory=list)
     reach: ReachMap | None = None
+    _dims: tuple[float, float] | None = field(default=None, repr=False)
+    _near: dict[float, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def area(self) -> float:
         return float(self.polygon.area)
+
+    @property
+    def dims(self) -> tuple[float, float]:
+        """(shorter, longer) side of the surface's bounding box."""
+        if self._dims is None:
+            minx, miny, maxx, maxy = self.polygon.bounds
+            self._dims = tuple(sorted((maxx - minx, maxy - miny)))  # type: ignore[assignment]
+        return self._dims  # type: ignore[return-value]
+
+    def near_points(self, reach: float) -> np.ndarray:
+        """Centres (K, 2) of the `_LATTICE` m lattice cells of the surface that lie within
+        `reach` of the robot's reachable free space (all of them without a reach map)."""
+        if reach not in self._near:
+            minx, miny, maxx, maxy = self.polygon.bounds
+            xs = np.arange(minx + _LATTICE / 2, maxx, _LATTICE)
+            ys = np.arange(miny + _LATTICE / 2, maxy, _LATTICE)
+            gx, gy = (a.ravel() for a in np.meshgrid(xs, ys))
+            keep = shapely.contains_xy(self.polygon, gx, gy)
+            if self.reach is not None and keep.any():
+                keep &= self.reach.distances(gx, gy) <= reach
+            self._near[reach] = np.stack([gx[keep], gy[keep]], axis=1)
+        return self._near[reach]
 
 
 @dataclass(frozen=True)
@@ -104,8 +140,7 @@ def _fits_height(slot: Slot, size: tuple) -> bool:
 
 
 def _fits_area(slot: Slot, size: tuple) -> bool:
-    minx, miny, maxx, maxy = slot.polygon.bounds
-    short, long_ = sorted((maxx - minx, maxy - miny))
+    short, long_ = slot.dims
     a, b = sorted(size[:2])
     return a <= short and b <= long_
 
@@ -124,15 +159,29 @@ def try_place(
     size = draft.size
     if not _fits_height(slot, size) or not _fits_area(slot, size):
         return None
-    area = slot.polygon if region is None else slot.polygon.intersection(region)
-    if area.is_empty:
-        return None
-    minx, miny, maxx, maxy = area.bounds
+    candidates = None
+    if reach is not None and slot.reach is not None:
+        # centres only where the robot can reach them: lattice cells, jittered
+        candidates = slot.near_points(reach)
+        if region is not None and len(candidates):
+            candidates = candidates[shapely.contains_xy(region, candidates[:, 0], candidates[:, 1])]
+        if len(candidates) == 0:
+            return None
+    else:
+        area = slot.polygon if region is None else slot.polygon.intersection(region)
+        if area.is_empty:
+            return None
+        minx, miny, maxx, maxy = area.bounds
     for _ in range(_TRIES):
         yaw = slot.yaw + float(rng.integers(0, 4)) * math.pi / 2.0 + float(rng.uniform(-0.3, 0.3))
         yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-        cx = float(rng.uniform(minx, maxx))
-        cy = float(rng.uniform(miny, maxy))
+        if candidates is not None:
+            px, py = candidates[int(rng.integers(0, len(candidates)))]
+            cx = float(px + rng.uniform(-_LATTICE / 2, _LATTICE / 2))
+            cy = float(py + rng.uniform(-_LATTICE / 2, _LATTICE / 2))
+        else:
+            cx = float(rng.uniform(minx, maxx))
+            cy = float(rng.uniform(miny, maxy))
         cx, cy, yaw = round(cx, 4), round(cy, 4), round(yaw, 4)
         if region is not None and not shapely.contains_xy(region, cx, cy):
             continue
