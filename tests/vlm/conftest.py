@@ -48,7 +48,8 @@ class ChatServer:
     """A chat-completions server whose next responses follow `script` (then "ok").
 
     Behaviours: "ok", "429", "500", "401", "400_schema" (400 if json_schema was asked),
-    "cut" (the body stops half-way), "half_json" (the answer's JSON cut in half),
+    "cut" (the connection closes half-way through the body), "half_body" (a complete HTTP
+    response whose JSON body is cut in half), "half_json" (the answer's JSON cut in half),
     "slow:S" (answer after S seconds), "no_usage" (no usage block).
     """
 
@@ -114,6 +115,8 @@ class ChatServer:
                     "total_tokens": 120,
                 }
         data = json.dumps(payload).encode()
+        if behaviour == "half_body":
+            data = data[: len(data) // 2]
         handler.send_response(status)
         handler.send_header("Content-Type", "application/json")
         handler.send_header("Content-Length", str(len(data)))

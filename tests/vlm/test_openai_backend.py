@@ -66,7 +66,7 @@ def test_429_and_500_are_retried(chat_server):
     assert result.ok and len(chat_server.requests) == 3
 
 
-@pytest.mark.parametrize("fault", ["cut", "half_json"])
+@pytest.mark.parametrize("fault", ["cut", "half_body", "half_json"])
 def test_a_body_cut_in_half_is_retried(chat_server, fault):
     chat_server.script = [fault]
     result = vlm_for(chat_server).score("keys", CANDIDATES)
@@ -75,7 +75,7 @@ def test_a_body_cut_in_half_is_retried(chat_server, fault):
 
 def test_missing_usage_is_counted_locally(chat_server):
     chat_server.script = ["no_usage"]
-    result = vlm_for(chat_server).score("keys", CANDIDATES)
+    result = vlm_for(chat_server, deadline_s=20.0, attempt_timeout_s=10.0).score("keys", CANDIDATES)
     assert result.ok and result.usage.input_tokens > 100
 
 
@@ -89,13 +89,15 @@ def test_auth_error_is_not_retried_and_key_is_never_logged(chat_server, caplog):
 
 
 def test_slow_answers_end_at_the_deadline(chat_server):
+    vlm = vlm_for(chat_server, deadline_s=1.2, attempt_timeout_s=0.5)
+    assert vlm.score("keys", CANDIDATES).ok  # warm the SDK up (its first call imports a lot)
     chat_server.script = ["slow:2.0"] * 5
     started = time.monotonic()
-    result = vlm_for(chat_server, deadline_s=1.2, attempt_timeout_s=0.5).score("keys", CANDIDATES)
+    result = vlm.score("keys", CANDIDATES)
     elapsed = time.monotonic() - started
     assert not result.ok and "timeout" in result.error
-    assert elapsed < 1.2 + 0.3
-    assert result.usage.latency_s <= 1.2 + 0.3
+    assert elapsed < 1.2 + 0.5  # the deadline, plus slack for thread wake-ups on a busy machine
+    assert 1.0 < result.usage.latency_s <= elapsed
 
 
 def test_thirty_percent_faults_every_call_answers_within_its_deadline(chat_server, caplog):

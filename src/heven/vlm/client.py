@@ -10,6 +10,7 @@ exception, so the search can fall back to the last scores or to uniform.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
@@ -27,7 +28,7 @@ from heven.core import (
     Verification,
 )
 from heven.vlm import answers, prompts
-from heven.vlm.backend import BackendError, ChatBackend, ChatRequest
+from heven.vlm.backend import BackendError, ChatAnswer, ChatBackend, ChatRequest
 from heven.vlm.config import ClientConfig
 from heven.vlm.schemas import SCHEMAS
 
@@ -37,6 +38,8 @@ T = TypeVar("T")
 
 #: An attempt is not started with less than this many seconds left before the deadline.
 MIN_ATTEMPT_S = 0.05
+#: A realtime attempt is abandoned this long after its timeout if the backend has not returned.
+ABANDON_GRACE_S = 0.05
 
 
 class ChatVLM:
@@ -115,6 +118,32 @@ class ChatVLM:
         delay = min(config.backoff_max_s, config.backoff_base_s * 2.0**attempt)
         return delay * (0.5 + float(self._rng.random()))
 
+    def _attempt(self, request: ChatRequest, timeout: float) -> ChatAnswer:
+        """One backend call; a realtime one runs in a daemon thread that is abandoned if it
+        outlives `timeout`, so no SDK or network stall can hold the caller past it."""
+        if not self.backend.realtime:
+            return self.backend.complete(request, timeout)
+        outcome: dict[str, Any] = {}
+
+        def run() -> None:
+            try:
+                outcome["answer"] = self.backend.complete(request, timeout)
+            except BaseException as error:
+                outcome["error"] = error
+
+        worker = threading.Thread(target=run, name="heven-vlm-attempt", daemon=True)
+        worker.start()
+        worker.join(timeout + ABANDON_GRACE_S)
+        if worker.is_alive():
+            raise BackendError("timeout", "no answer within the attempt timeout", True, timeout)
+        if "error" in outcome:
+            raise outcome["error"]
+        return outcome["answer"]
+
+    def _spent(self, spent: float, call_started: float) -> float:
+        """`spent`, and for a realtime backend at least the wall time since `call_started`."""
+        return max(spent, time.monotonic() - call_started) if self.backend.realtime else spent
+
     def _took(self, started: float, reported_s: float) -> float:
         if self.backend.realtime:
             return max(time.monotonic() - started, reported_s)
@@ -126,23 +155,30 @@ class ChatVLM:
         """(value, usage, None) on success, (None, usage, reason) once attempts or time run out.
 
         Time spent is what the backend reports (modelled seconds for the offline model, the
-        recorded seconds for a replay), and for a realtime backend at least the wall time.
+        recorded seconds for a replay), and for a realtime backend at least the wall time
+        since the call began.
         """
         deadline = self.config.deadline_s
+        call_started = time.monotonic()
         spent, input_tokens, output_tokens = 0.0, 0, 0
         reason = "no attempt fitted in the deadline"
         images = len(request.image_sizes)
         for attempt in range(self.config.max_attempts):
+            spent = self._spent(spent, call_started)
             remaining = deadline - spent
             if remaining < MIN_ATTEMPT_S:
                 break
             timeout = min(self.config.attempt_timeout_s, remaining)
             started = time.monotonic()
             try:
-                answer = self.backend.complete(request, timeout)
+                answer = self._attempt(request, timeout)
             except BackendError as error:
                 spent += min(timeout, self._took(started, error.elapsed_s))
                 reason, retryable = str(error), error.retryable
+            except Exception as error:  # a backend bug must not kill the search either
+                logger.exception("%s: unexpected backend failure", request.operation)
+                spent += min(timeout, self._took(started, 0.0))
+                reason, retryable = f"unexpected {type(error).__name__}: {error}", False
             else:
                 took = self._took(started, answer.latency_s)
                 input_tokens += answer.input_tokens
@@ -157,6 +193,7 @@ class ChatVLM:
                     except answers.MalformedAnswer as error:
                         reason, retryable = f"malformed: {error}", True
                     else:
+                        spent = self._spent(spent, call_started)
                         return value, Usage(input_tokens, output_tokens, images, spent), None
             logger.warning("%s attempt %d failed: %s", request.operation, attempt + 1, reason)
             if not retryable or attempt + 1 == self.config.max_attempts:
@@ -165,7 +202,7 @@ class ChatVLM:
             if self.backend.realtime:
                 time.sleep(pause)
             spent += pause
-        usage = Usage(input_tokens, output_tokens, images, spent)
+        usage = Usage(input_tokens, output_tokens, images, self._spent(spent, call_started))
         return None, usage, f"{request.operation} failed: {reason}"
 
 

@@ -54,19 +54,11 @@ class OpenAIBackend:
     def complete(self, request: ChatRequest, timeout_s: float) -> ChatAnswer:
         started = time.monotonic()
         try:
-            response = self._create(request, timeout_s)
-        except openai.BadRequestError as error:
-            if not (self._structured and self.config.structured_output == "auto"):
-                raise BackendError("http_400", _reason(error), False) from None
-            logger.info("%s refused json_schema output; using json_object", self.model)
-            self._structured = False
-            remaining = timeout_s - (time.monotonic() - started)
-            try:
-                response = self._create(request, remaining)
-            except openai.OpenAIError as retry_error:
-                raise _backend_error(retry_error) from None
+            response = self._create_with_fallback(request, timeout_s, started)
         except openai.OpenAIError as error:
             raise _backend_error(error) from None
+        except ValueError as error:  # a 200 whose body is not JSON (e.g. cut in half)
+            raise BackendError("protocol", f"unreadable response body ({error})", True) from None
         latency = time.monotonic() - started
         choices = getattr(response, "choices", None) or []
         text = (choices[0].message.content if choices else None) or ""
@@ -77,6 +69,17 @@ class OpenAIBackend:
             input_tokens = message_tokens(request.messages, request.image_sizes)
             output_tokens = text_tokens(text)
         return ChatAnswer(text, int(input_tokens), int(output_tokens), latency)
+
+    def _create_with_fallback(self, request: ChatRequest, timeout_s: float, started: float) -> Any:
+        """The response; a server refusing json_schema is asked again for json_object."""
+        try:
+            return self._create(request, timeout_s)
+        except openai.BadRequestError as error:
+            if not (self._structured and self.config.structured_output == "auto"):
+                raise BackendError("http_400", _reason(error), False) from None
+            logger.info("%s refused json_schema output; using json_object", self.model)
+            self._structured = False
+            return self._create(request, timeout_s - (time.monotonic() - started))
 
     def _create(self, request: ChatRequest, timeout_s: float) -> Any:
         if timeout_s <= 0:

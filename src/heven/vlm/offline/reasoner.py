@@ -73,14 +73,16 @@ class OfflineReasoner:
         vectors = self.commonsense.embedder.embed(unique)
         row = {p: i for i, p in enumerate(unique)}
         target_vector = vectors[0]
-        target = self.commonsense.placement(category, exclude)
         match = self.commonsense.match(vectors)
-        member_places = self.commonsense.placements(vectors, exclude)
+        objects = np.flatnonzero(match.kind == OBJECT)
+        target, *members = self.commonsense.placements(vectors[np.r_[0, objects]], exclude)
+        unit = target.pairs / np.linalg.norm(target.pairs)
+        overlap = np.zeros(len(unique))
+        overlap[objects] = [m.pairs @ unit / np.linalg.norm(m.pairs) for m in members]
         room_fit = match.rooms @ target.rooms / max(target.rooms.max(), 1e-12)
         receptacle_fit = (
             match.receptacles @ target.receptacles / max(target.receptacles.max(), 1e-12)
         )
-        target_pairs = target.pairs / np.linalg.norm(target.pairs)
         to_target = vectors @ target_vector
         wanted = set().union(*(_attribute_words(v) for v in attributes.values()))
         results = []
@@ -91,18 +93,7 @@ class OfflineReasoner:
                 for fit, kind in ((room_fit, ROOM), (receptacle_fit, RECEPTACLE))
                 if any(match.kind[i] == kind for i in idx)
             ]
-            context = max(
-                (
-                    float(
-                        member_places[i].pairs
-                        @ target_pairs
-                        / np.linalg.norm(member_places[i].pairs)
-                    )
-                    for i in idx
-                    if match.kind[i] == OBJECT and unique[i] != category
-                ),
-                default=0.0,
-            )
+            context = max((float(overlap[i]) for i in idx if unique[i] != category), default=0.0)
             mean = vectors[idx].mean(axis=0) if idx else np.zeros_like(target_vector)
             similarity = float(mean @ target_vector / max(np.linalg.norm(mean), 1e-12))
             recall = self._recall(category, listed, to_target[idx], text, wanted)
