@@ -64,6 +64,7 @@ class ChatVLM:
         return ParsedQuery(query, category, attributes, usage, error)
 
     def score(self, query: str, candidates: Sequence[Candidate]) -> Scores:
+        """Scores of `candidates` (unique ids); one or no candidate is answered without a call."""
         query = _checked_query(query)
         ids = [c.id for c in candidates]
         if len(set(ids)) != len(ids):

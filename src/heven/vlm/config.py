@@ -66,6 +66,7 @@ class OfflineConfig:
     score_temperature: temperature of the final softmax over candidates.
     recall_similarity: cosine similarity above which a phrase names the target category.
     verify_threshold: confidence at or above which `verify` says is_target.
+    threads: onnxruntime intra-op threads of the embedding model.
     latency: the latency model charged per call.
     """
 

@@ -26,7 +26,9 @@ def make_backend(name: str, config: VLMConfig) -> ChatBackend:
 
         inner = _leaf(config.replay.inner, "replay.inner")
         model = _model_name(inner, config)
-        return ReplayBackend(config.replay, model, lambda: make_backend(inner, config))
+        return ReplayBackend(
+            config.replay, model, lambda: make_backend(inner, config), inner == "openai"
+        )
     if name == "faulty":
         from heven.vlm.faulty import FaultyBackend
 

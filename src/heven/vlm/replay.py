@@ -90,15 +90,20 @@ class ReplayBackend:
 
     `model` names the inner backend's model (it is part of every key); `make_inner` builds
     that backend on first need, so a pure replay never loads a model or needs an API key.
+    `realtime` says whether recording goes to a realtime backend (then retries really wait);
+    replayed answers report their recorded latency.
     """
 
-    realtime = False
-
     def __init__(
-        self, config: ReplayConfig, model: str, make_inner: Callable[[], ChatBackend]
+        self,
+        config: ReplayConfig,
+        model: str,
+        make_inner: Callable[[], ChatBackend],
+        realtime: bool = False,
     ) -> None:
         self.config = config
         self.model = model
+        self.realtime = realtime and config.mode != "replay"
         self.path = Path(config.cassette)
         self._make_inner = make_inner
         self._inner: ChatBackend | None = None
