@@ -78,7 +78,7 @@ class PlacementConfig:
 
 @dataclass(frozen=True)
 class MultiRoomConfig(PlacementConfig):
-    """The multi-room suite: homes of `min_rooms`..`max_rooms` rooms (hallway included) no
+    """The multi-room suite: homes of `min_rooms` (>= 2)..`max_rooms` rooms (hallway included) no
     larger than `max_extent` x `max_extent`.
 
     hallway_min_rooms, hallway_p: a home with at least that many rooms is laid out along a
@@ -105,9 +105,9 @@ class MultiRoomConfig(PlacementConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not 1 <= self.min_rooms <= self.max_rooms:
+        if not 2 <= self.min_rooms <= self.max_rooms:
             raise ConfigError(
-                f"need 1 <= min_rooms <= max_rooms (got {self.min_rooms}, {self.max_rooms})"
+                f"need 2 <= min_rooms <= max_rooms (got {self.min_rooms}, {self.max_rooms})"
             )
         if not 0.0 <= self.hallway_p <= 1.0 or not 0.0 <= self.extra_door_p <= 1.0:
             raise ConfigError("hallway_p and extra_door_p are probabilities in [0, 1]")
