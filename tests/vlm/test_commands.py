@@ -3,6 +3,7 @@ import json
 import pytest
 
 from heven.core import InputError, VLMImage
+from heven.vlm import ChatVLM
 from heven.vlm.commands import (
     caption_command,
     load_candidates,
@@ -13,12 +14,20 @@ from heven.vlm.commands import (
 )
 
 
+@pytest.fixture(autouse=True)
+def shared_offline_model(monkeypatch, offline_backend):
+    """The commands build their VLM through make_vlm; reuse the session's loaded model."""
+    monkeypatch.setattr(
+        "heven.vlm.commands.make_vlm", lambda name, config: ChatVLM(offline_backend, config.client)
+    )
+
+
 def write(path, payload):
     path.write_text(json.dumps(payload))
     return str(path)
 
 
-def test_score_command_returns_the_documented_shape(tmp_path, offline_backend):
+def test_score_command_returns_the_documented_shape(tmp_path):
     candidates = write(
         tmp_path / "c.json", [{"id": "a", "text": "garage"}, {"id": 2, "text": "desk: wallet"}]
     )
