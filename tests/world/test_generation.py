@@ -124,8 +124,13 @@ def test_rooms_count_types_and_extent(multi_scenes):
 
 def test_room_counts_cover_the_range():
     cfg = MultiRoomConfig(settle=False, clutter=False)
-    counts = {len(generate_scene("multi-room", s, cfg).rooms) for s in range(12)}
+    scenes = [generate_scene("multi-room", s, cfg) for s in range(12)]
+    counts = {len(scene.rooms) for scene in scenes}
     assert min(counts) <= 4 and max(counts) >= 6
+    for scene in scenes:
+        types = Counter(room.type for room in scene.rooms)
+        assert types["living_room"] == 1 and types["kitchen"] == 1
+        assert types["bathroom"] <= 2 and types["dining_room"] <= 1 and types["hallway"] <= 1
 
 
 def test_doors_connect_every_room(multi_scenes):

@@ -47,6 +47,7 @@ SUITES = ("multi-room", "single-room")
 _BASE_TYPES = ("living_room", "kitchen", "bedroom", "bathroom")
 _EXTRA_TYPES = ("bedroom", "office", "dining_room", "bathroom")
 _EXTRA_WEIGHTS = np.array([3.0, 2.0, 2.0, 1.0])
+_MAX_OF = {"bedroom": 4, "office": 2, "dining_room": 1, "bathroom": 2}
 
 
 class GenerationError(InputError):
@@ -80,10 +81,13 @@ def _room_area_mid(cat: AssetCatalogue, room_type: str) -> float:
 
 
 def _room_types(rng: np.random.Generator, k: int) -> list[str]:
+    """The `k` room types of a home: the base types first, then extras drawn by weight, at
+    most `_MAX_OF[type]` of each."""
     types = list(_BASE_TYPES[:k])
     while len(types) < k:
-        p = _EXTRA_WEIGHTS / _EXTRA_WEIGHTS.sum()
-        types.append(str(rng.choice(_EXTRA_TYPES, p=p)))
+        allowed = np.array([types.count(t) < _MAX_OF[t] for t in _EXTRA_TYPES], dtype=float)
+        p = _EXTRA_WEIGHTS * allowed
+        types.append(str(rng.choice(_EXTRA_TYPES, p=p / p.sum())))
     return types
 
 
