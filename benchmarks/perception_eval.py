@@ -10,6 +10,7 @@ Totals pool the homes (matched / truth over all homes, not a mean of ratios).
 Targets (issue 3): furniture recall >= 0.95 and precision >= 0.9, room purity >= 0.9.
 
 Usage: .venv/bin/python benchmarks/perception_eval.py [--homes 10] [--seed 0] [--json]
+       [--out results.json]
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import argparse
 import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -25,6 +27,7 @@ from heven.agent.mapping.explore import ExploreConfig, explore
 from heven.agent.perception.objects import ObjectMap
 from heven.bench.eval_perception import evaluate_perception
 from heven.core import SIZE_CLASSES
+from heven.core.io import write_json_atomic
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.generation import generate_scene
 from heven.world.robot import SimRobot, sample_free_pose
@@ -115,6 +118,7 @@ def main() -> None:
     parser.add_argument("--homes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="print every home and the summary")
+    parser.add_argument("--out", type=Path, help="also write every home and the summary here")
     args = parser.parse_args()
     rows = []
     for index in range(args.homes):
@@ -126,11 +130,14 @@ def main() -> None:
                 f"{row['scene']}: furniture R={furniture['recall']:.3f} "
                 f"P={furniture['precision']:.3f}  objects R={objects['recall']:.3f} "
                 f"P={objects['precision']:.3f}  rooms purity={row['rooms']['purity']:.3f}  "
-                f"map {row['map_mb']} MB  {row['wall_seconds']} s "
+                f"coverage={row['free_space']['coverage']:.3f} ({row['stop_reason']}, "
+                f"{row['steps']} steps)  map {row['map_mb']} MB  {row['wall_seconds']} s "
                 f"({row['object_map_seconds']} s object map)",
                 flush=True,
             )
     summary = summarize(rows)
+    if args.out is not None:
+        write_json_atomic(args.out, {"homes": rows, "summary": summary})
     if args.json:
         print(json.dumps({"homes": rows, "summary": summary}, indent=1))
     else:

@@ -5,9 +5,9 @@ for), the detector reads the frame's instance image and returns a `core.Detectio
 
 - detection: with probability `max_recall * sigmoid(recall_slope * ln(n / recall_half_pixels))`
   for an element covering n visible pixels, 0 below `min_pixels`. With the default 128 x 96
-  camera (f = 64 px), a watch (8 x 5 x 4 cm) on a table covers ~15 px at 1 m (found 9 times
-  in 10) and ~1 px at 4 m (found 1 time in 50); a dining table covers hundreds of pixels from
-  anywhere in the room. docs/detector.md gives the measured curve;
+  camera (f = 64 px), a watch (8 x 5 x 4 cm) on a table covers ~8 px at 1 m (found 4 times
+  in 5) and 0-1 px at 4 m (found at most 1 time in 30); a dining table covers hundreds of
+  pixels from anywhere in its room. docs/detector.md gives the measured curve;
 - mask: exactly the element's visible pixels, so occluded and out-of-view parts are not seen;
 - label: the element's category, replaced with probability `object_confusion` (small objects)
   or `furniture_confusion` (furniture) by a similar category from `CONFUSIONS`, uniformly;

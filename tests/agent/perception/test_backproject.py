@@ -77,9 +77,9 @@ def test_a_partial_view_gives_a_partial_box():
     seen = points[points[:, 0] < 0.0]  # only the half at x < 0
     box = estimate_box(seen)
     assert box.center[0] == pytest.approx(-0.5, abs=0.03)
-    # the 2nd-98th percentile bounds of a uniform spread cover 96 % of it
-    assert box.size[0] == pytest.approx(0.96, abs=0.03)
-    assert intersection_volume(box, truth) == pytest.approx(0.96**3, rel=0.05)
+    # the 1st-99th percentile bounds of a uniform spread cover 98 % of it
+    assert box.size[0] == pytest.approx(0.98, abs=0.03)
+    assert intersection_volume(box, truth) == pytest.approx(0.98**3, rel=0.05)
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.3, -0.7, 1.2, math.pi / 2, 2.9])

@@ -47,8 +47,8 @@ class BoxEstimateConfig:
     cluster_eps: float = 0.05
     cluster_eps_spacing: float = 2.5
     min_cluster_fraction: float = 0.2
-    lower_percentile: float = 2.0
-    upper_percentile: float = 98.0
+    lower_percentile: float = 1.0
+    upper_percentile: float = 99.0
     min_extent: float = 0.02
     min_points: int = 2
 

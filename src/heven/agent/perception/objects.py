@@ -10,12 +10,14 @@ object's points and `feature` the cosine similarity of the detection's embedding
 object's mean embedding. If the best similarity reaches `association_threshold` (and spatial
 overlap is at least `min_spatial`) the detection is fused into that object, else it starts a
 new one. After each observation, objects touched by it are merged with any other object whose
-box coincides with theirs (IoU >= `merge_iou`: a view labelled "dresser" of a side table and
-the side table are one object, whatever the labels say), or whose box, both grown by
-`merge_margin`, overlaps theirs by `merge_overlap` of the smaller volume while their features
-agree by `merge_similarity` (two partial views of one desk become one object; a book on a shelf
-stays a book and a shelf because their features disagree and their boxes do not coincide). An
-object enters `objects()` only after `min_detections` views.
+box coincides with theirs (IoU >= `merge_iou`) or whose points coincide with theirs (each
+`twin_overlap` within a voxel of the other's): a view labelled "dresser" of a side table and
+the side table are one object, whatever the labels say; or whose box, both grown by
+`merge_margin`, overlaps theirs by `merge_overlap` of the smaller volume (or whose points do,
+the smaller's near the other's) while their features agree by `merge_similarity` (two partial
+views of one desk become one object; a book on a shelf stays a book and a shelf because their
+features disagree and their boxes do not coincide). An object enters `objects()` only after
+`min_detections` views.
 
 Each object keeps label votes and attribute votes (summed detection scores), a box fitted to
 its voxel-downsampled points, its mean feature, its number of views and a confidence (mean
@@ -74,9 +76,12 @@ class FusionConfig:
     spatial_weight / feature_weight / association_threshold / min_spatial: the association
         rule of the module docstring.
     merge_iou: box IoU at which two objects merge whatever their labels (a mislabelled view).
+    twin_overlap: two objects also merge whatever their labels when this fraction of each
+        one's points lies within a voxel of the other's (views of one surface, two labels).
     merge_overlap / merge_similarity / merge_margin: two objects whose features agree by
         merge_similarity (cosine) merge when their boxes, grown by merge_margin on every side,
-        overlap by merge_overlap of the smaller volume.
+        overlap by merge_overlap of the smaller volume, or when merge_overlap of the smaller
+        one's points lie within overlap_radius of the other's.
     min_detections: views an object needs before it is reported.
     max_pose_jump: a frame whose pose moved more than this since the previous observation is
         not fused (the jump is counted).
@@ -91,6 +96,7 @@ class FusionConfig:
     association_threshold: float = 1.4
     min_spatial: float = 0.2
     merge_iou: float = 0.5
+    twin_overlap: float = 0.7
     merge_overlap: float = 0.5
     merge_similarity: float = 0.7
     merge_margin: float = 0.05
@@ -102,6 +108,8 @@ class FusionConfig:
         if min(positive) <= 0 or self.max_points_per_detection < 1 or self.min_detections < 1:
             raise InputError(f"fusion sizes, radii and counts must be positive: {self}")
         fractions = (self.merge_iou, self.merge_overlap, self.min_spatial)
+        if not 0.0 < self.twin_overlap <= 1.0:
+            raise InputError(f"twin_overlap must lie in (0, 1]: {self}")
         if not all(0.0 <= f <= 1.0 for f in fractions) or self.merge_margin < 0:
             raise InputError(f"merge fractions and min_spatial lie in [0, 1], margin >= 0: {self}")
 
@@ -337,12 +345,14 @@ class ObjectMap:
             self._embedder = DescriptionEmbedder()
         return self._embedder
 
-    def _spatial(self, points: np.ndarray, obj: MapObject) -> float:
-        """Fraction of `points` (N, 3) within overlap_radius of the object's points."""
+    def _spatial(self, points: np.ndarray, obj: MapObject, radius: float | None = None) -> float:
+        """Fraction of `points` (N, 3) within `radius` (default overlap_radius) of the object's
+        points."""
         tree = self._trees.get(obj.id)
         if tree is None or tree.n * _TREE_GROWTH < len(obj.points):
             tree = self._trees[obj.id] = cKDTree(obj.points)
-        distances, _ = tree.query(points, k=1, distance_upper_bound=self.config.overlap_radius)
+        bound = self.config.overlap_radius if radius is None else radius
+        distances, _ = tree.query(points, k=1, distance_upper_bound=bound)
         return float(np.mean(np.isfinite(distances)))
 
     def _near(self, points: np.ndarray, margin: float) -> list[MapObject]:
@@ -417,16 +427,34 @@ class ObjectMap:
                     break
 
     def _same(self, a: MapObject, b: MapObject) -> bool:
-        """Whether two objects are one: their boxes coincide (IoU >= merge_iou) whatever their
-        labels, or their features agree and their boxes, grown by merge_margin, overlap."""
+        """Whether two objects are one: their boxes coincide (IoU >= merge_iou) or their points
+        do (twins) whatever their labels, or their features agree and they overlap: their boxes
+        grown by merge_margin, or the points of the smaller one near the other's."""
         cfg = self.config
         box_a, box_b = self._fitted(a).box, self._fitted(b).box
-        if box_iou(box_a, box_b) >= cfg.merge_iou:
+        if box_iou(box_a, box_b) >= cfg.merge_iou or self._twins(a, b):
             return True
         if float(a.feature @ b.feature) < cfg.merge_similarity:
             return False
         grown_a, grown_b = grown(box_a, cfg.merge_margin), grown(box_b, cfg.merge_margin)
-        return overlap_ratio(grown_a, grown_b) >= cfg.merge_overlap
+        if overlap_ratio(grown_a, grown_b) >= cfg.merge_overlap:
+            return True
+        smaller, larger = (a, b) if len(a.points) <= len(b.points) else (b, a)
+        return self._spatial(smaller.points, larger) >= cfg.merge_overlap
+
+    def _twins(self, a: MapObject, b: MapObject) -> bool:
+        """Whether twin_overlap of each object's points lie within a voxel of the other's."""
+        cfg = self.config
+        if (
+            max(len(a.points), len(b.points))
+            > len(min(a.points, b.points, key=len)) / cfg.twin_overlap
+        ):
+            return False  # one is too much larger to be covered by the other
+        voxel = cfg.voxel_size
+        return (
+            self._spatial(a.points, b, voxel) >= cfg.twin_overlap
+            and self._spatial(b.points, a, voxel) >= cfg.twin_overlap
+        )
 
     # ------------------------------------------------------------------ persistence
 
