@@ -212,15 +212,16 @@ class OccupancyMap:
         log.debug("occupancy grid grew to %s cells", self.shape)
 
     def _cells(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) world xy -> (N,) flat cell indices (all inside the grid)."""
-        col_row = np.floor((xy - self.origin) / self.resolution).astype(np.int64)
-        return col_row[:, 1] * self.shape[1] + col_row[:, 0]
+        """(N, 2) world xy inside the grid -> (N,) flat cell indices (truncation is floor for
+        the non-negative offsets of points inside the grid)."""
+        col = ((xy[:, 0] - self.origin[0]) / self.resolution).astype(np.int64)
+        row = ((xy[:, 1] - self.origin[1]) / self.resolution).astype(np.int64)
+        return row * self.shape[1] + col
 
-    def _voxels(self, points: np.ndarray) -> np.ndarray:
-        """(N, 3) world points inside the band -> (N,) flat voxel indices."""
-        layer = ((points[:, 2] - self.config.floor_band) / self.resolution).astype(np.int64)
-        layer = np.clip(layer, 0, self.config.layers - 1)
-        return layer * (self.shape[0] * self.shape[1]) + self._cells(points[:, :2])
+    def _layers(self, z: np.ndarray) -> np.ndarray:
+        """(N,) heights inside the band -> (N,) voxel layers times the layer size."""
+        layer = ((z - self.config.floor_band) / self.resolution).astype(np.int64)
+        return np.minimum(layer, self.config.layers - 1) * (self.shape[0] * self.shape[1])
 
     # ----------------------------------------------------------------- integration
 
@@ -316,25 +317,30 @@ class OccupancyMap:
         )
         self._grow_to(extremes.min(axis=0), extremes.max(axis=0))
 
-        z = points[:, 2]
+        point_cells, sample_cells = self._cells(points), self._cells(samples)
+        footprint_cells = self._cells(footprint)
+        z, sample_z = points[:, 2], samples[:, 2]
         in_band = (z >= cfg.floor_band) & (z < cfg.band_top)
-        sample_z = samples[:, 2]
         sample_in_band = (sample_z >= cfg.floor_band) & (sample_z < cfg.band_top)
-        floor_xy = np.vstack(
-            [
-                points[np.abs(z) < cfg.floor_band, :2],
-                samples[(sample_z < cfg.floor_view_top) & (sample_z > -cfg.floor_band), :2],
-                footprint,
-            ]
-        )
-        footprint_columns = np.repeat(self._cells(footprint), cfg.layers) + np.tile(
-            np.arange(cfg.layers) * (self.shape[0] * self.shape[1]), len(footprint)
-        )
+        sample_sees = (sample_z < cfg.floor_view_top) & (sample_z > -cfg.floor_band)
+        plane = self.shape[0] * self.shape[1]
+        footprint_columns = (footprint_cells[:, None] + np.arange(cfg.layers) * plane).ravel()
         return _Evidence(
-            floor_cells=self._cells(floor_xy),
-            tall_cells=self._cells(points[z >= cfg.structure_height, :2]),
-            hit_voxels=self._voxels(points[in_band]),
-            miss_voxels=np.concatenate([self._voxels(samples[sample_in_band]), footprint_columns]),
+            floor_cells=np.concatenate(
+                [
+                    point_cells[np.abs(z) < cfg.floor_band],
+                    sample_cells[sample_sees],
+                    footprint_cells,
+                ]
+            ),
+            tall_cells=point_cells[z >= cfg.structure_height],
+            hit_voxels=point_cells[in_band] + self._layers(z[in_band]),
+            miss_voxels=np.concatenate(
+                [
+                    sample_cells[sample_in_band] + self._layers(sample_z[sample_in_band]),
+                    footprint_columns,
+                ]
+            ),
         )
 
     def _footprint(self, pose: Pose2D) -> np.ndarray:

@@ -1,0 +1,96 @@
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from heven.agent.mapping.explore import ExploreConfig, explore
+from heven.core import InputError, Pose2D
+from mocks.box_world import Box, BoxRobot, walls_around
+
+RES = 0.05
+# two rooms, 4 x 3 m and 5 x 3 m, joined by a 1 m door in the wall at x = 4; a table in the
+# west room, a tall shelf against the east wall
+TWO_ROOMS = [
+    *walls_around(0.0, 0.0, 9.0, 3.0),
+    Box((3.95, 0.0, 0.0), (4.05, 1.0, 2.5)),
+    Box((3.95, 2.0, 0.0), (4.05, 3.0, 2.5)),
+    Box((1.4, 1.1, 0.0), (2.6, 1.9, 0.75)),
+    Box((8.5, 0.9, 0.0), (8.9, 2.1, 1.8)),
+]
+
+
+def true_free(robot: BoxRobot, width: float, depth: float) -> np.ndarray:
+    """Where the robot's centre may stand, on a RES grid from (0, 0): (H, W) bool."""
+    xs = (np.arange(round(width / RES)) + 0.5) * RES
+    ys = (np.arange(round(depth / RES)) + 0.5) * RES
+    return np.array([[not robot.collides(x, y) for x in xs] for y in ys])
+
+
+class Recorder:
+    def __init__(self):
+        self.times = []
+
+    def integrate(self, observation):
+        self.times.append(observation.time)
+
+
+def test_it_explores_two_rooms_until_no_frontier_is_left():
+    robot = BoxRobot(TWO_ROOMS, Pose2D(1.0, 0.6, 0.0))
+    recorder = Recorder()
+    result = explore(robot, ExploreConfig(), observers=[recorder])
+    assert result.stop_reason == "explored"
+    free = true_free(robot, 9.0, 3.0)
+    assert result.map.explored_fraction(free, np.zeros(2), RES) >= 0.95
+    # the robot went through the door into the east room
+    assert result.trajectory[:, 1].max() > 6.0
+    assert len(result.rooms.rooms) == 2
+    assert result.rooms.room_at([1.0, 2.5]) != result.rooms.room_at([6.0, 1.5])
+    # every observation reached the observer, in time order
+    assert len(recorder.times) == result.stats["observations"] == result.stats["frames"]
+    assert recorder.times == sorted(recorder.times)
+    # the trajectory starts at the start; steps and seconds add up
+    assert np.allclose(result.trajectory[0, 1:], [1.0, 0.6, 0.0])
+    assert result.virtual_seconds == pytest.approx(robot.clock.now())
+    assert result.steps < ExploreConfig().step_budget and result.wall_seconds > 0
+    travelled = np.linalg.norm(np.diff(result.trajectory[:, 1:3], axis=0), axis=1).sum()
+    assert result.steps >= travelled / 0.25
+
+
+def test_it_stops_when_the_step_budget_is_spent():
+    robot = BoxRobot(TWO_ROOMS, Pose2D(1.0, 0.6, 0.0))
+    result = explore(robot, replace(ExploreConfig(), step_budget=20.0))
+    assert result.stop_reason == "budget"
+    # a tick costs at most 0.05 rad / 30 degrees = 0.1 step (or 0.025 m / 0.25 m = 0.1)
+    assert 20.0 <= result.steps <= 20.0 + 0.1 + 1e-9
+    assert result.trajectory[:, 1].max() < 4.0  # it never reached the east room
+
+
+class FlakyRobot(BoxRobot):
+    """Every third frame is all NaN, every seventh pose is NaN."""
+
+    def observe(self):
+        observation = super().observe()
+        if self.observations % 3 == 0:
+            frame = replace(observation.frame, depth=np.full_like(observation.frame.depth, np.nan))
+            observation = replace(observation, frame=frame)
+        if self.observations % 7 == 0:
+            observation = replace(observation, pose=Pose2D(math.nan, 0.0, 0.0))
+        return observation
+
+
+def test_bad_frames_are_counted_and_do_not_stop_exploration():
+    room = walls_around(0.0, 0.0, 4.0, 3.0)
+    robot = FlakyRobot(room, Pose2D(1.0, 1.5, 0.0))
+    result = explore(robot)
+    stats = result.stats
+    assert stats["no_valid_depth"] > 0 and stats["bad_pose"] > 0
+    assert stats["integrated"] + stats["no_valid_depth"] + stats["bad_pose"] == stats["frames"]
+    assert result.map.explored_fraction(true_free(robot, 4.0, 3.0), np.zeros(2), RES) >= 0.95
+
+
+def test_bad_config_is_an_input_error():
+    with pytest.raises(InputError):
+        ExploreConfig(observe_every=0)
+    with pytest.raises(InputError):
+        ExploreConfig(step_budget=0.0)
