@@ -63,8 +63,11 @@ class ExploreConfig:
         plus a margin for path-following error). step_budget: benchmark steps.
     observe_every: ticks between observations while moving (1: every tick).
     replan_every: ticks between re-selections of the frontier while following a path.
-    look_around: turn a full circle at the start and on arrival at a frontier goal when at
+    look_around: turn a full circle at the start, and on arrival at a frontier goal when at
         least `look_around_gain` m² of unknown area lies within the frontier's sensor range.
+        The default gain (inf) never turns on arrival: unknown area includes the never-seen
+        outside of the home, and on generated homes these turns tripled the steps (measured
+        with benchmarks/explore_coverage.py) while facing the frontier covered as much.
     turn_rate: rad/s of the look-around turn. max_blocked: collisions on the way to one goal
         before it is blacklisted; max_visits: arrivals at one goal before it is blacklisted.
         facing_tolerance: rad, heading error at which turning to face a frontier stops.
@@ -81,7 +84,7 @@ class ExploreConfig:
     observe_every: int = 10
     replan_every: int = 40
     look_around: bool = True
-    look_around_gain: float = 2.0
+    look_around_gain: float = math.inf
     turn_rate: float = 1.0
     max_blocked: int = 3
     max_visits: int = 2
