@@ -3,8 +3,9 @@
 In simulation a detection has no pixels worth embedding, so its feature is the text embedding
 of what the detector read: label and attributes in words ("brown leather wallet with a zip"),
 by the project's offline sentence model (`heven.vlm.offline.embedder.MiniLMEmbedder`, 384-d).
-Any `DetectionEmbedder` returning unit-length float32 rows can take its place (an image
-embedder of masked crops on a real robot): fusion only compares rows by cosine similarity.
+Any `DetectionEmbedder` returning unit-length float32 rows can take its place (on real images,
+`heven.agent.perception.real.ClipImageEmbedder`): fusion only compares rows by cosine
+similarity.
 """
 
 from __future__ import annotations
