@@ -245,7 +245,7 @@ class _Explorer:
             self.counts["replans"] += 1
             if outcome == "arrived":
                 self.counts["goals_reached"] += 1
-                self._count_failure(self.visits, frontier.goal, self.config.max_visits)
+                self._record(self.visits, frontier.goal, self.config.max_visits)
                 self.blocked_at.clear()
                 self.face(frontier.centroid)
                 if self.config.look_around and frontier.gain >= self.config.look_around_gain:
@@ -254,11 +254,11 @@ class _Explorer:
                 self._ban(frontier.goal)
             elif outcome == "blocked":
                 self.counts["collisions"] += 1
-                self._count_failure(self.blocked_at, frontier.goal, self.config.max_blocked)
+                self._record(self.blocked_at, frontier.goal, self.config.max_blocked)
         return "budget"
 
-    def _count_failure(self, events: list[np.ndarray], goal: np.ndarray, limit: int) -> None:
-        """Record an event at `goal`; ban the goal once `limit` events lie near it."""
+    def _record(self, events: list[np.ndarray], goal: np.ndarray, limit: int) -> None:
+        """Record a visit or collision at `goal`; ban the goal once `limit` of them lie near it."""
         events.append(np.asarray(goal, dtype=float))
         radius = self.config.frontiers.blacklist_radius
         if sum(np.linalg.norm(p - goal) <= radius for p in events) >= limit:
