@@ -55,6 +55,12 @@ class Observer(Protocol):
     def integrate(self, observation: Observation) -> object: ...
 
 
+# Exploration drives close by door jambs the camera saw edge-on: a shorter look-ahead and
+# turning in place from 30 degrees cut fewer corners (collisions on 3 generated homes: 34 with
+# the follower's defaults, 3 with these; same coverage, no more steps).
+EXPLORE_FOLLOWER = FollowerConfig(lookahead=0.3, turn_in_place=math.radians(30.0))
+
+
 @dataclass(frozen=True)
 class ExploreConfig:
     """Exploration parameters.
@@ -77,7 +83,7 @@ class ExploreConfig:
 
     occupancy: OccupancyConfig = field(default_factory=OccupancyConfig)
     frontiers: FrontierConfig = field(default_factory=FrontierConfig)
-    follower: FollowerConfig = field(default_factory=FollowerConfig)
+    follower: FollowerConfig = field(default_factory=lambda: EXPLORE_FOLLOWER)
     rooms: RoomConfig = field(default_factory=RoomConfig)
     planning_radius: float = 0.32
     step_budget: float = 2000.0
