@@ -6,8 +6,8 @@ world point (metres, z up, the floor at z = 0). The map keeps two kinds of evide
 - a voxel grid of log-odds over the obstacle band, the heights a robot's body sweeps
   (`floor_band` up to `robot_height + height_margin`): a point in the band is a hit in its
   voxel, and each ray from the camera to its point is sampled every `ray_step` and is a miss in
-  the band voxels it crosses (up to one cell short of the point). Each voxel gets at most one
-  hit or miss per frame. A floor cell is occupied when any voxel above it reaches
+  the band voxels it crosses (up to one cell short of the point). A frame adds at most one
+  hit and one miss to a voxel. A floor cell is occupied when any voxel above it reaches
   `occupied_log_odds`; a few noisy pixels in a doorway are carved away by the rays through it.
   Heights are kept apart so that rays passing over a table top do not clear the top itself.
 - a count of frames in which a cell was seen clear: a point on the floor (|z| < `floor_band`),
@@ -171,9 +171,9 @@ class OccupancyMap:
     tall_seen: np.ndarray | None = None
     origin: np.ndarray | None = None
     stats: dict[str, int] = field(default_factory=lambda: dict.fromkeys(STAT_KEYS, 0))
-    _last_pose: Pose2D | None = None
-    _rays: dict[CameraIntrinsics, np.ndarray] = field(default_factory=dict, repr=False)
-    _occupied: np.ndarray | None = field(default=None, repr=False)  # cache, reset by updates
+    _last_pose: Pose2D | None = field(default=None, init=False, repr=False)
+    _rays: dict[CameraIntrinsics, np.ndarray] = field(default_factory=dict, init=False, repr=False)
+    _occupied: np.ndarray | None = field(default=None, init=False, repr=False)  # a cache
 
     # ----------------------------------------------------------------- grid
 
@@ -212,8 +212,8 @@ class OccupancyMap:
         log.debug("occupancy grid grew to %s cells", self.shape)
 
     def _cells(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) world xy inside the grid -> (N,) flat cell indices (truncation is floor for
-        the non-negative offsets of points inside the grid)."""
+        """World points (N, 2 or 3) inside the grid -> (N,) flat cell indices of their xy
+        (truncation is floor for the non-negative offsets of points inside the grid)."""
         col = ((xy[:, 0] - self.origin[0]) / self.resolution).astype(np.int64)
         row = ((xy[:, 1] - self.origin[1]) / self.resolution).astype(np.int64)
         return row * self.shape[1] + col
@@ -275,9 +275,9 @@ class OccupancyMap:
         stride = self.config.ray_stride
         carving = np.zeros_like(valid)
         carving[::stride, ::stride] = True
-        rays = self._rays.get(intrinsics)
-        if rays is None:
-            rays = self._rays.setdefault(intrinsics, intrinsics.ray_directions())
+        if intrinsics not in self._rays:
+            self._rays[intrinsics] = intrinsics.ray_directions()
+        rays = self._rays[intrinsics]
         camera_points = rays[valid] * depth[valid][:, None]
         points = camera_points @ transform[:3, :3].T + transform[:3, 3]
         return points, carving[valid]
