@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from heven.agent.perception.embedding import DescriptionEmbedder
-from heven.agent.perception.objects import FusionConfig, ObjectMap
+from heven.agent.perception.objects import FusionConfig, ObjectMap, voxel_downsample
 from heven.core import CameraIntrinsics, Detection, Frame, InputError, Observation, Pose2D
 
 INTRINSICS = CameraIntrinsics.from_fov(128, 96, math.radians(90.0))
@@ -215,3 +215,19 @@ def test_description_embedder_uses_label_and_attributes():
     assert features.shape == (3, 384) and features.dtype == np.float32
     np.testing.assert_allclose(np.linalg.norm(features, axis=1), 1.0, atol=1e-5)
     assert features[0] @ features[1] > features[0] @ features[2] + 0.2
+
+
+def test_voxel_downsample_averages_per_voxel_on_both_sides_of_zero():
+    points = np.array(
+        [[0.01, 0.01, 0.01], [0.03, 0.01, 0.01], [-0.01, 0.0, 0.0], [-0.03, 0.0, 0.0]]
+    )
+    kept = voxel_downsample(points, 0.1)  # voxels [0, 0.1)^3 and [-0.1, 0) x [0, 0.1)^2
+    assert sorted(map(tuple, np.round(kept, 6))) == [(-0.02, 0.0, 0.0), (0.02, 0.01, 0.01)]
+
+
+def test_fusion_config_rejects_unknown_fields_and_bad_values():
+    with pytest.raises(InputError, match="nonsense"):
+        FusionConfig.from_dict({"nonsense": 1})
+    with pytest.raises(InputError):
+        FusionConfig(merge_iou=1.5)
+    assert FusionConfig.from_dict({"box": {"min_points": 3}}).box.min_points == 3
