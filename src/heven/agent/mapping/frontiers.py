@@ -12,7 +12,7 @@ it explores. Each piece (a "frontier" below) gets a goal: the traversable cell w
 - "gain": that distance minus `gain_weight` times its information gain, the unknown area
   (m²) within `sensor_range` of the goal.
 
-Goals that the robot failed to reach are blacklisted: a cluster whose goal lies within
+Goals that the robot failed to reach are blacklisted: a frontier whose goal lies within
 `blacklist_radius` of a blacklisted point is skipped.
 """
 
@@ -97,7 +97,7 @@ def find_frontiers(
     position: np.ndarray,
     config: FrontierConfig | None = None,
 ) -> list[Frontier]:
-    """Frontier clusters of a map (free, known: (H, W) bool on the cells of `grid`) with a
+    """The frontiers of a map (free, known: (H, W) bool on the cells of `grid`) that have a
     goal reachable from `position` (2,), cheapest first."""
     cfg = config or FrontierConfig()
     if free.shape != grid.shape or known.shape != grid.shape:
@@ -120,7 +120,7 @@ def find_frontiers(
     rows, cols = np.nonzero(candidate)
     if rows.size == 0:
         return []
-    # per owning cluster, the candidate cell nearest to the robot
+    # per frontier, the candidate cell nearest to the robot
     order = np.lexsort((distance_to_robot[rows, cols], owner[rows, cols]))
     rows, cols = rows[order], cols[order]
     owners = owner[rows, cols]
