@@ -47,7 +47,8 @@ def model_answer(messages: list[dict]) -> dict:
 class ChatServer:
     """A chat-completions server whose next responses follow `script` (then "ok").
 
-    Behaviours: "ok", "429", "500", "401", "400_schema" (400 if json_schema was asked),
+    Behaviours: "ok", "429", "500", "401", "400_schema" and "500_schema" (that
+    error if json_schema was asked, as OpenAI-style servers and llama-cpp-python answer),
     "cut" (the connection closes half-way through the body), "half_body" (a complete HTTP
     response whose JSON body is cut in half), "half_json" (the answer's JSON cut in half),
     "slow:S" (answer after S seconds), "no_usage" (no usage block).
@@ -88,9 +89,12 @@ class ChatServer:
         if behaviour in ("429", "500", "401"):
             status = int(behaviour)
             payload = {"error": {"message": f"scripted {behaviour}", "type": "server_error"}}
-        elif behaviour == "400_schema" and body["response_format"]["type"] == "json_schema":
-            status = 400
-            payload = {"error": {"message": "response_format json_schema not supported"}}
+        elif (
+            behaviour in ("400_schema", "500_schema")
+            and body["response_format"]["type"] == "json_schema"
+        ):
+            status = int(behaviour[:3])
+            payload = {"error": {"message": "response_format.type: json_schema not allowed"}}
         if payload is None:
             text = json.dumps(model_answer(body["messages"]))
             if behaviour == "half_json":

@@ -51,8 +51,9 @@ def test_images_travel_as_data_urls(chat_server):
     assert part["image_url"]["detail"] == "high"
 
 
-def test_json_object_fallback_when_schema_is_refused(chat_server):
-    chat_server.script = ["400_schema"]
+@pytest.mark.parametrize("refusal", ["400_schema", "500_schema"])
+def test_json_object_fallback_when_schema_is_refused(chat_server, refusal):
+    chat_server.script = [refusal]
     vlm = vlm_for(chat_server)
     assert vlm.score("keys", CANDIDATES).ok
     assert vlm.score("keys", CANDIDATES).ok
@@ -64,6 +65,7 @@ def test_429_and_500_are_retried(chat_server):
     chat_server.script = ["429", "500"]
     result = vlm_for(chat_server).score("keys", CANDIDATES)
     assert result.ok and len(chat_server.requests) == 3
+    assert all(r["response_format"]["type"] == "json_schema" for r in chat_server.requests)
 
 
 @pytest.mark.parametrize("fault", ["cut", "half_body", "half_json"])

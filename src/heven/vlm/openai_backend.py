@@ -1,7 +1,8 @@
 """Any OpenAI-compatible chat-completions endpoint (OpenAI, vLLM, Ollama, llama.cpp server).
 
 Answers are requested as structured output (`response_format` json_schema); a server that
-refuses it is asked again, and from then on, for a plain JSON object. The SDK's own retries
+refuses it (HTTP 400, or a 422/500 naming response_format) is asked again, and from then on,
+for a plain JSON object. The SDK's own retries
 are off: the client (`ChatVLM`) retries with its deadline. The API key is passed to the SDK
 only, never logged, repr'd or written.
 """
@@ -74,9 +75,10 @@ class OpenAIBackend:
         """The response; a server refusing json_schema is asked again for json_object."""
         try:
             return self._create(request, timeout_s)
-        except openai.BadRequestError as error:
-            if not (self._structured and self.config.structured_output == "auto"):
-                raise BackendError("http_400", _reason(error), False) from None
+        except openai.APIStatusError as error:
+            auto = self._structured and self.config.structured_output == "auto"
+            if not (auto and _refuses_schema(error)):
+                raise
             logger.info("%s refused json_schema output; using json_object", self.model)
             self._structured = False
             return self._create(request, timeout_s - (time.monotonic() - started))
@@ -92,6 +94,15 @@ class OpenAIBackend:
             response_format=self._response_format(request),
             timeout=timeout_s,
         )
+
+
+def _refuses_schema(error: openai.APIStatusError) -> bool:
+    """Whether an HTTP error rejects the json_schema response format: a 400 (OpenAI style),
+    or a 422/500 naming response_format (llama-cpp-python answers 500 with its validation
+    error)."""
+    return error.status_code == 400 or (
+        error.status_code in (422, 500) and "response_format" in str(error)
+    )
 
 
 def _reason(error: openai.OpenAIError) -> str:
