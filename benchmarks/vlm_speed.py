@@ -29,7 +29,9 @@ def main() -> None:
     started = time.perf_counter()
     vlm = ChatVLM(OfflineBackend())
     load = time.perf_counter() - started
+    started = time.perf_counter()
     vlm.parse_query("warm up the tokenizer")  # loads the o200k encoding for token counts
+    first_call = time.perf_counter() - started
     cold, warm = [], []
     for run in range(REPEATS):
         batch = candidates(run)
@@ -39,7 +41,7 @@ def main() -> None:
         started = time.perf_counter()
         vlm.score("my wallet", batch)
         warm.append(time.perf_counter() - started)
-    print(f"model load {load:.2f} s")
+    print(f"model load {load:.2f} s; first call (loads the o200k encoding) {first_call:.2f} s")
     print(f"score 20 candidates, cold: median {statistics.median(cold) * 1e3:.0f} ms")
     print(f"score 20 candidates, warm: median {statistics.median(warm) * 1e3:.1f} ms")
 
