@@ -16,7 +16,8 @@
    footprint), normalised by geo_scale = 3 m (the span of one functional area: a bed and its
    night stands, a sofa and its coffee table); an unreachable pair counts as geo_cap. f is
    the key entity's embedding: areas group furniture by function, and the small objects on
-   it, which move, do not pull a pillar from one area to another. The dendrogram is cut at d_link = `cut` (criterion "distance").
+   it, which move, do not pull a pillar from one area to another. The dendrogram is cut at
+   d_link = `cut` (criterion "distance").
 4. Captions bottom-up through the VLM: each area from its pillars' descriptions
    (`SST.describe`), each room from its areas' captions; their usage is summed in `SST.usage`.
    A failed caption falls back to the children's texts joined by "; " (logged).

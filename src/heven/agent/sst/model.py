@@ -90,7 +90,7 @@ class SST:
         nodes: dict[str, SSTNode],
         depth: int,
         reach: dict[tuple[str, str], float] | None = None,
-        usage: Usage = Usage(),
+        usage: Usage | None = None,
     ) -> None:
         if depth not in (0, 1, 2, 3):
             raise InputError(f"SST depth must be 0, 1, 2 or 3 (got {depth})")
@@ -99,7 +99,7 @@ class SST:
         self.nodes = nodes
         self.depth = depth
         self.reach = dict(reach or {})
-        self.usage = usage
+        self.usage = usage or Usage()
 
     # ----------------------------------------------------------------- navigation
 
