@@ -1,0 +1,179 @@
+"""The reactive controller: path following with collision avoidance on the agent's own map.
+
+At every tick (>= 20 Hz) it takes the newest command from the `CommandQueue`:
+
+- `GoTo`: plan a shortest path on the agent's floor grid into the free cells within the
+  target's radius (widened to the nearest free floor when the point itself lies inside
+  furniture; arrival is within that radius plus the follower's `goal_tolerance`), follow it
+  with the `PathFollower`; a new target re-plans on the fly, without stopping first;
+- `Face`: turn in place towards a point;
+- `Halt`: stand still.
+
+When a motion is blocked, the cells just ahead of the robot are marked as obstacles on a copy
+of the map and the path is re-planned from where the robot stands; after `max_replans`
+re-plans for one target, or when no path exists, the target is UNREACHABLE.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from heven.agent.runtime.commands import CommandQueue, Face, GoTo, Halt
+from heven.agent.runtime.follower import FollowerConfig, FollowStatus, PathFollower
+from heven.core import InputError, MotionResult, Pose2D, VelocityCommand, wrap_angle
+from heven.core.grid import FloorGrid
+from heven.core.observation import STOP_COMMAND
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """rate: Hz, control ticks per second. max_replans: re-plans after blocked motions per
+    target. obstacle_radius: m, disc marked as obstacle `obstacle_ahead` m ahead of the robot's
+    centre after a blocked motion. face_tolerance: rad, heading error at which a Face is done.
+    """
+
+    rate: float = 20.0
+    max_replans: int = 20
+    obstacle_radius: float = 0.25
+    obstacle_ahead: float = 0.2
+    face_tolerance: float = math.radians(8.0)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+    def __post_init__(self) -> None:
+        if self.rate < 20.0:
+            raise InputError(f"the controller must run at >= 20 Hz (got {self.rate})")
+        if self.max_replans < 0 or self.obstacle_radius <= 0 or self.face_tolerance <= 0:
+            raise InputError(f"controller: bad replan or obstacle settings: {self}")
+
+    @property
+    def tick(self) -> float:
+        return 1.0 / self.rate
+
+
+class ControlStatus(enum.Enum):
+    IDLE = "idle"  # no command yet, or halted
+    MOVING = "moving"  # following a path to a GoTo
+    FACING = "facing"  # turning towards a Face point
+    ARRIVED = "arrived"  # at the GoTo's goal, or facing the Face point
+    UNREACHABLE = "unreachable"  # no path, or blocked too often
+
+
+class ReactiveController:
+    """One instance per episode. `tick(pose)` returns the command to send; `report(result)`
+    takes the robot's answer."""
+
+    def __init__(
+        self, grid: FloorGrid, queue: CommandQueue, config: ControllerConfig | None = None
+    ) -> None:
+        self.config = config or ControllerConfig()
+        self.queue = queue
+        self._base = grid
+        self.grid = grid
+        self._marked = np.zeros(grid.shape, dtype=bool)
+        self.follower = PathFollower(self.config.follower)
+        self.status = ControlStatus.IDLE
+        self.current: GoTo | Face | Halt | None = None
+        self.replans = 0  # for the current GoTo
+        self.plans = 0  # over the episode
+        self.blocked_ticks = 0
+
+    @property
+    def done(self) -> bool:
+        """Whether the current command has finished (arrived, faced, or unreachable)."""
+        return self.status in (ControlStatus.ARRIVED, ControlStatus.UNREACHABLE)
+
+    def tick(self, pose: Pose2D) -> VelocityCommand:
+        """The command for this tick at `pose`, after taking any new command from the queue."""
+        command = self.queue.take()
+        if command is not None:
+            self._accept(command, pose)
+        if self.status is ControlStatus.FACING:
+            return self._face(pose)
+        if self.status is not ControlStatus.MOVING:
+            return STOP_COMMAND
+        if self.follower.status is FollowStatus.BLOCKED:
+            self._avoid(pose)
+            if self.status is not ControlStatus.MOVING:
+                return STOP_COMMAND
+        velocity = self.follower.command(pose)
+        if self.follower.arrived:
+            self.status = ControlStatus.ARRIVED
+        return velocity
+
+    def report(self, result: MotionResult) -> None:
+        if result.blocked:
+            self.blocked_ticks += 1
+        if self.status is ControlStatus.MOVING:
+            self.follower.report(result)
+
+    def _accept(self, command: GoTo | Face | Halt, pose: Pose2D) -> None:
+        if isinstance(command, GoTo):
+            if (
+                command.same_goal(self.current)
+                and self.status is not ControlStatus.UNREACHABLE
+                and self.status is not ControlStatus.IDLE
+            ):
+                return
+            self.current, self.replans = command, 0
+            self._plan(pose)
+        elif isinstance(command, Face):
+            self.current, self.status = command, ControlStatus.FACING
+        else:
+            self.current, self.status = command, ControlStatus.IDLE
+
+    def goal_mask(self, target: GoTo) -> np.ndarray:
+        """(H, W) bool: free cells within the target's radius, or within the distance of the
+        nearest free cell plus two cells when no free cell is that close."""
+        grid = self.grid
+        nearest = grid.nearest_free(target.xy)
+        reach = max(target.radius, float(np.linalg.norm(nearest - target.xy)) + 2 * grid.resolution)
+        return grid.success_region(target.xy, reach)
+
+    def _plan(self, pose: Pose2D) -> None:
+        assert isinstance(self.current, GoTo)
+        goal = self.goal_mask(self.current)
+        try:
+            path = self.grid.shortest_path(pose.xy, goal)
+        except (InputError, ValueError) as error:
+            log.info("no path to %s: %s", self.current.label or self.current.xy, error)
+            self.status = ControlStatus.UNREACHABLE
+            return
+        self.plans += 1
+        self.follower.set_path(path)
+        self.status = ControlStatus.MOVING
+
+    def _avoid(self, pose: Pose2D) -> None:
+        """Mark the obstacle that blocked the robot and re-plan, or give up."""
+        if self.replans >= self.config.max_replans:
+            log.info("target %s unreachable after %d re-plans", self.current, self.replans)
+            self.status = ControlStatus.UNREACHABLE
+            return
+        self.replans += 1
+        cfg, grid = self.config, self._base
+        ahead = pose.xy + cfg.obstacle_ahead * np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        rows, cols = np.indices(grid.shape)
+        centres = grid.origin + (np.stack([cols, rows], -1) + 0.5) * grid.resolution
+        self._marked |= np.linalg.norm(centres - ahead, axis=-1) <= cfg.obstacle_radius
+        self.grid = FloorGrid(
+            grid.free & ~self._marked, grid.origin, grid.resolution, grid.snap_distance
+        )
+        self._plan(pose)
+
+    def _face(self, pose: Pose2D) -> VelocityCommand:
+        assert isinstance(self.current, Face)
+        offset = self.current.xy - pose.xy
+        error = wrap_angle(math.atan2(offset[1], offset[0]) - pose.yaw)
+        if abs(error) <= self.config.face_tolerance or float(np.linalg.norm(offset)) < 1e-6:
+            self.status = ControlStatus.ARRIVED
+            return STOP_COMMAND
+        cfg = self.config.follower
+        return VelocityCommand(
+            0.0, float(np.clip(cfg.turn_gain * error, -cfg.max_angular, cfg.max_angular))
+        )
