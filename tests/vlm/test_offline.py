@@ -1,7 +1,6 @@
 """The offline VLM: query parsing, recall, priors, verification, captions, accounting."""
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -142,19 +141,6 @@ def test_offline_answers_are_valid_json_of_the_schema(offline_backend):
 
     request = ChatRequest("caption", [{"role": "user", "content": "x"}], {}, {"children": ["bed"]})
     assert json.loads(offline_backend.complete(request, 10.0).text) == {"caption": "bed"}
-
-
-def test_twenty_candidates_score_fast_once_loaded(vlm):
-    """A regression guard with slack for a busy machine; benchmarks/vlm_speed.py measures
-    the target (well under 100 ms)."""
-    candidates = [Candidate(f"p{i}", f"table {i}: mug, plate, book, lamp") for i in range(20)]
-    vlm.score("keys", candidates)
-    timings = []
-    for _ in range(5):
-        started = time.perf_counter()
-        vlm.score("my keys", candidates)
-        timings.append(time.perf_counter() - started)
-    assert min(timings) < 0.25
 
 
 def test_the_offline_model_needs_no_torch(offline_backend):

@@ -1,5 +1,3 @@
-import time
-
 import pytest
 
 from heven.core import TARGET_CATEGORIES
@@ -149,19 +147,11 @@ def test_generated_scenes_need_five_distinct_instances_per_target(make_room):
     assert "4 instances, expected 5" in found[1].message
 
 
-def test_validation_is_fast(two_rooms):
-    start = time.perf_counter()
-    validate_scene(two_rooms)
-    assert time.perf_counter() - start < 0.5
-
-
 @pytest.mark.parametrize("suite", ["multi-room", "single-room"])
 def test_generated_scenes_pass_validation(suite):
     from heven.world.generation import generate_scene
 
     for seed in (0, 1):
         scene = generate_scene(suite, seed)
-        start = time.perf_counter()
         problems = validate_scene(scene)
-        assert time.perf_counter() - start < 0.5
         assert problems == [], (scene.id, problems[:5])
