@@ -15,12 +15,6 @@ import pytest
 from heven.vlm.offline.backend import OfflineBackend
 
 
-def pytest_configure(config):
-    config.addinivalue_line(
-        "markers", "integration: needs a real model server (make test-integration)"
-    )
-
-
 @pytest.fixture(scope="session")
 def offline_backend() -> OfflineBackend:
     return OfflineBackend()
