@@ -76,3 +76,21 @@ def test_episodes_generate(capsys, tmp_path):
     code, _, err = run(capsys, "episodes", "generate", "--scenes", str(tmp_path / "none"),
                        "--out", str(out_file))  # fmt: skip
     assert code == 2 and "not a folder of scene files" in err
+
+
+def test_vlm_score_json_shape_and_empty_query(capsys, tmp_path):
+    candidates = tmp_path / "candidates.json"
+    candidates.write_text(
+        json.dumps([{"id": "desk", "text": "desk: laptop, lamp"}, {"id": "tub", "text": "bathtub"}])
+    )
+    code, out, _ = run(
+        capsys, "vlm", "score", "--query", "my laptop", "--candidates", str(candidates), "--json"
+    )
+    result = json.loads(out)
+    assert code == 0 and set(result) >= {"scores", "usage", "latency_s"}
+    assert set(result["scores"]) == {"desk", "tub"}
+    assert sum(result["scores"].values()) == pytest.approx(1.0)
+    assert result["scores"]["desk"] > result["scores"]["tub"]
+    assert result["usage"]["input_tokens"] > 0
+    code, _, err = run(capsys, "vlm", "score", "--query", " ", "--candidates", str(candidates))
+    assert code == 2 and "query" in err

@@ -143,6 +143,49 @@ def _episodes_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- vlm ---------------------------------------------------------------------------------
+
+
+def _vlm_text(result: dict, lines: list[str]) -> str:
+    usage = result["usage"]
+    lines.append(
+        f"({usage['input_tokens']} input + {usage['output_tokens']} output tokens, "
+        f"{result['latency_s']:.2f} s)"
+    )
+    if "error" in result:
+        lines.append(f"the model failed, this is the fallback: {result['error']}")
+    return "\n".join(lines)
+
+
+def _vlm_score(args: argparse.Namespace) -> int:
+    from heven.vlm.commands import score_command
+
+    result = score_command(args.query, args.candidates, args.backend, args.config)
+    ranked = sorted(result["scores"].items(), key=lambda item: -item[1])
+    _emit(args, result, _vlm_text(result, [f"{p:.3f}  {cid}" for cid, p in ranked]))
+    return 0
+
+
+def _vlm_verify(args: argparse.Namespace) -> int:
+    from heven.vlm.commands import verify_command
+
+    result = verify_command(
+        args.query, args.label, args.attribute, args.crop, args.backend, args.config
+    )
+    verdict = "the target" if result["is_target"] else "not the target"
+    line = f"{verdict} (confidence {result['confidence']:.2f})"
+    _emit(args, result, _vlm_text(result, [line]))
+    return 0
+
+
+def _vlm_caption(args: argparse.Namespace) -> int:
+    from heven.vlm.commands import caption_command
+
+    result = caption_command(args.children, args.backend, args.config)
+    _emit(args, result, _vlm_text(result, [result["caption"]]))
+    return 0
+
+
 # --- demo ----------------------------------------------------------------------------------
 
 
@@ -202,6 +245,22 @@ def build_parser() -> argparse.ArgumentParser:
     epgen.add_argument("--per-scene", type=_positive_int, default=10)
     epgen.add_argument("--seed", type=_non_negative_int, default=0)
     epgen.add_argument("--out", required=True, type=Path)
+
+    vlm = commands.add_parser("vlm", help="ask the VLM directly: score, verify, caption")
+    vlm_cmds = vlm.add_subparsers(dest="vlm_command", required=True, metavar="ACTION")
+    score = _add(vlm_cmds, "score", _vlm_score, "probability of finding the target per candidate")
+    score.add_argument("--query", required=True)
+    score.add_argument("--candidates", required=True, help='JSON list of {"id", "text"}')
+    verify = _add(vlm_cmds, "verify", _vlm_verify, "is an observed object the target?")
+    verify.add_argument("--query", required=True)
+    verify.add_argument("--label", required=True, help="the detector's label")
+    verify.add_argument("--attribute", action="append", default=[], metavar="KEY=VALUE")
+    verify.add_argument("--crop", help="PNG crop of the object")
+    caption = _add(vlm_cmds, "caption", _vlm_caption, "summarize children in a caption")
+    caption.add_argument("--children", required=True, help="JSON list of child texts")
+    for action in (score, verify, caption):
+        action.add_argument("--backend", choices=["offline", "openai", "replay", "faulty"])
+        action.add_argument("--config", help="VLM config TOML (docs/vlm.md)")
 
     demo = _add(commands, "demo", _demo, "generate two homes and drive a scripted robot")
     demo.add_argument("--out", type=Path, default=Path("demo-out"))
