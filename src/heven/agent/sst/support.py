@@ -9,6 +9,10 @@ partial boxes (the part of an object that was seen), so the test is tolerant:
 - o_i's top is at least `min_support_height` above the floor (a mat is floor, not a support).
 Containment (shelves, cabinets, drawers: a label holding one of `container_words`): o_j's
 centroid lies inside o_i's box grown by `footprint_margin`, and the footprint test holds.
+Partial supporters: a table seen from one side gets a box of that side only, and objects on
+its far half fail the footprint test. An object off the floor (bottom above
+`min_support_height`) that no candidate passes is given the supporter whose top matches its
+bottom (the height test) and whose footprint is horizontally nearest, within `partial_reach`.
 
 Each object gets at most one supporter: among the candidates, the one with the highest top
 (the surface it rests on; a container counts at its bottom for the objects it holds), ties
@@ -50,6 +54,7 @@ class SupportConfig:
     key_min_area / key_min_height: a root at least this large is furniture, a key entity.
     floor_anchor_radius: an unsupported small object within this horizontal distance of a
         key entity's footprint joins that pillar (module docstring).
+    partial_reach: horizontal reach of the partial-supporter rule (module docstring).
     """
 
     sink: float = 0.06
@@ -71,6 +76,7 @@ class SupportConfig:
     key_min_area: float = 0.09
     key_min_height: float = 0.35
     floor_anchor_radius: float = 0.5
+    partial_reach: float = 1.5
 
     def __post_init__(self) -> None:
         lengths = (self.sink, self.lift, self.footprint_margin, self.floor_anchor_radius)
@@ -104,8 +110,30 @@ def supports(lower: Entity, upper: Entity, config: SupportConfig) -> bool:
         inside = lower.box.contains(centre, -config.footprint_margin)[0]
         if inside and upper.box.bottom_z >= lower.box.bottom_z - config.sink:
             return True
+    return _rests_on_top(lower, upper, config)
+
+
+def _rests_on_top(lower: Entity, upper: Entity, config: SupportConfig) -> bool:
+    """The height test: `upper`'s bottom near `lower`'s top, its centroid above it."""
     top, bottom = lower.box.top_z, upper.box.bottom_z
     return top - config.sink <= bottom <= top + config.lift and upper.box.center[2] > top
+
+
+def _partial_supporter(entities: Sequence[Entity], j: int, config: SupportConfig) -> int | None:
+    """The partial-supporter rule (module docstring) for entity j, or None."""
+    upper = entities[j]
+    if upper.box.bottom_z <= config.min_support_height:
+        return None
+    xy = np.array(upper.box.center[:2])
+    near = [
+        (lower.box.horizontal_distance_to(xy), i)
+        for i, lower in enumerate(entities)
+        if i != j
+        and lower.box.top_z >= config.min_support_height
+        and _rests_on_top(lower, upper, config)
+    ]
+    near = [(d, i) for d, i in near if d <= config.partial_reach]
+    return min(near)[1] if near else None
 
 
 def _resting_height(lower: Entity, upper: Entity, config: SupportConfig) -> float:
@@ -124,7 +152,7 @@ def support_parents(entities: Sequence[Entity], config: SupportConfig) -> list[i
             i for i, lower in enumerate(entities) if i != j and supports(lower, upper, config)
         ]
         if not candidates:
-            parents.append(None)
+            parents.append(_partial_supporter(entities, j, config))
             continue
         highest = max(_resting_height(entities[i], upper, config) for i in candidates)
         level = [
