@@ -66,7 +66,9 @@ class ExploreConfig:
     """Exploration parameters.
 
     planning_radius: m, clearance kept from occupied cells when planning (the body's 0.25 m
-        plus a margin for path-following error). step_budget: benchmark steps.
+        plus a margin for path-following error). escape_radius, escape_clearance: m, where and
+        how close to obstacles a stranded robot may plan (see `_Explorer.planning_grid`).
+    step_budget: benchmark steps.
     observe_every: ticks between observations while moving (1: every tick).
     replan_every: ticks between re-selections of the frontier while following a path.
     look_around: turn a full circle at the start, and on arrival at a frontier goal when at
@@ -86,6 +88,8 @@ class ExploreConfig:
     follower: FollowerConfig = field(default_factory=lambda: EXPLORE_FOLLOWER)
     rooms: RoomConfig = field(default_factory=RoomConfig)
     planning_radius: float = 0.32
+    escape_radius: float = 0.6
+    escape_clearance: float = 0.26
     step_budget: float = 2000.0
     observe_every: int = 10
     replan_every: int = 40
@@ -204,8 +208,28 @@ class _Explorer:
                 self.observe()
         self.observe()
 
+    def planning_grid(self) -> FloorGrid:
+        """The map's cells traversable at `planning_radius`; if the robot stands in a patch of
+        them smaller than the disc of `escape_radius` (it started close to an obstacle), the
+        cells within `escape_radius` traversable at `escape_clearance` are added, so that it
+        can leave."""
+        cfg, occupancy = self.config, self.map
+        grid = occupancy.to_floor_grid(cfg.planning_radius)
+        pose = self.robot.pose
+        if grid.free.any():
+            row, col = grid.to_cell(grid.nearest_free(pose.xy))
+            patch = np.count_nonzero(grid.components() == grid.components()[row, col])
+            if patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
+                return grid
+        rows, cols = np.indices(grid.shape)
+        centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution
+        centres_y = occupancy.origin[1] + (rows + 0.5) * occupancy.resolution
+        near = np.hypot(centres_x - pose.x, centres_y - pose.y) <= cfg.escape_radius
+        escape = near & occupancy.traversable(cfg.escape_clearance)
+        return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
+
     def plan(self) -> tuple[Frontier, FloorGrid] | None:
-        grid = self.map.to_floor_grid(self.config.planning_radius)
+        grid = self.planning_grid()
         position = self.robot.pose.xy
         frontiers = find_frontiers(
             self.map.free, self.map.known, grid, position, self.config.frontiers
