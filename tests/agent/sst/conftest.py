@@ -12,7 +12,7 @@ import pytest
 
 from heven.agent.mapping.rooms import segment_rooms
 from heven.agent.sst.model import Entity
-from heven.core import Box3D, Caption, Usage
+from heven.core import Box3D, CameraIntrinsics, Caption, Frame, Usage
 from heven.core.grid import FloorGrid
 
 RESOLUTION = 0.1
@@ -103,3 +103,15 @@ def bedroom_and_office() -> list[Entity]:
         entity(12, "shoe", (6.0, 1.0, 0.05), (0.25, 0.1, 0.1)),
         entity(13, "phone", (1.0, 1.0, 0.555), (0.07, 0.12, 0.01)),
     ]
+
+
+def camera_frame(position, yaw: float, depth: float | np.ndarray = 20.0) -> Frame:
+    """A 64 x 48 frame (90 degree field of view) from a level camera at `position` (3,) facing
+    `yaw`; `depth` is the measured depth everywhere (or a (48, 64) image)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    forward, right, down = np.array([c, s, 0.0]), np.array([s, -c, 0.0]), np.array([0, 0, -1.0])
+    transform = np.eye(4)
+    transform[:3, :3] = np.column_stack([right, down, forward])
+    transform[:3, 3] = position
+    image = np.broadcast_to(np.asarray(depth, np.float32), (48, 64)).copy()
+    return Frame(0.0, image, CameraIntrinsics.from_fov(64, 48, np.pi / 2), transform)

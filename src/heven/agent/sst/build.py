@@ -253,16 +253,19 @@ class SSTBuilder:
         log.warning("caption failed (%s); using the children's texts", result.error)
         return "; ".join(children)
 
-    def link(self, sst: SST, parent: str) -> None:
-        """Reachability edges among the room or area children of `parent`, and recursively
-        among the areas of each room child (module docstring, step 5)."""
+    def link(self, sst: SST, parent: str, involving: set[str] | None = None) -> None:
+        """Reachability edges among the room or area children of `parent` (only the pairs
+        with a node of `involving`, if given), and recursively among the areas of each room
+        child (module docstring, step 5)."""
         children = [c for c in sst.children(parent) if c.kind in ("room", "area")]
-        anchors = [self._anchor(sst, c) for c in children]
+        anchors = [self._anchor(c) for c in children]
         for i, a in enumerate(children):
             for j in range(i + 1, len(children)):
-                sst.reach[reach_key(a.id, children[j].id)] = self._geodesic(anchors[i], anchors[j])
+                b = children[j]
+                if involving is None or a.id in involving or b.id in involving:
+                    sst.reach[reach_key(a.id, b.id)] = self._geodesic(anchors[i], anchors[j])
         for child in children:
-            if child.kind == "room":
+            if child.kind == "room" and involving is None:
                 self.link(sst, child.id)
 
     # ----------------------------------------------------------------- helpers
@@ -280,7 +283,7 @@ class SSTBuilder:
                     return np.asarray(room.centroid, float)
         return np.mean([p.center for p in pillars], axis=0)
 
-    def _anchor(self, sst: SST, node: SSTNode) -> np.ndarray | None:
+    def _anchor(self, node: SSTNode) -> np.ndarray | None:
         """The free cell (2,) nearest a room's or area's centre (a room: among its cells)."""
         if node.kind == "room" and self.rooms is not None:
             room_id = int(node.id.split(":")[1])

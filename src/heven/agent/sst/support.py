@@ -144,24 +144,34 @@ def _resting_height(lower: Entity, upper: Entity, config: SupportConfig) -> floa
     return lower.box.top_z
 
 
+def supporter_of(entities: Sequence[Entity], j: int, config: SupportConfig) -> int | None:
+    """Index of entity j's supporter among `entities` (module docstring), or None."""
+    upper = entities[j]
+    candidates = [
+        i for i, lower in enumerate(entities) if i != j and supports(lower, upper, config)
+    ]
+    if not candidates:
+        return _partial_supporter(entities, j, config)
+    highest = max(_resting_height(entities[i], upper, config) for i in candidates)
+    level = [
+        i
+        for i in candidates
+        if _resting_height(entities[i], upper, config) >= highest - config.same_height
+    ]
+    return max(level, key=lambda i: (entities[i].box.footprint_area, -i))
+
+
 def support_parents(entities: Sequence[Entity], config: SupportConfig) -> list[int | None]:
     """For each entity, the index of its supporter (module docstring) or None."""
-    parents: list[int | None] = []
-    for j, upper in enumerate(entities):
-        candidates = [
-            i for i, lower in enumerate(entities) if i != j and supports(lower, upper, config)
-        ]
-        if not candidates:
-            parents.append(_partial_supporter(entities, j, config))
-            continue
-        highest = max(_resting_height(entities[i], upper, config) for i in candidates)
-        level = [
-            i
-            for i in candidates
-            if _resting_height(entities[i], upper, config) >= highest - config.same_height
-        ]
-        parents.append(max(level, key=lambda i: (entities[i].box.footprint_area, -i)))
-    return _break_cycles(parents)
+    return _break_cycles([supporter_of(entities, j, config) for j in range(len(entities))])
+
+
+def is_key_sized(entity: Entity, config: SupportConfig) -> bool:
+    """Whether an entity is large enough to be furniture, a key entity by itself."""
+    return (
+        entity.box.footprint_area >= config.key_min_area
+        or entity.box.size[2] >= config.key_min_height
+    )
 
 
 def _break_cycles(parents: list[int | None]) -> list[int | None]:
@@ -194,32 +204,24 @@ def group_pillars(
     parents = support_parents(entities, config)
     roots = [i for i in range(len(entities)) if parents[i] is None]
     supporting = {p for p in parents if p is not None}
-    keys = [
-        i
-        for i in roots
-        if i in supporting
-        or entities[i].box.footprint_area >= config.key_min_area
-        or entities[i].box.size[2] >= config.key_min_height
-    ]
+    keys = [i for i in roots if i in supporting or is_key_sized(entities[i], config)]
     members: dict[int, list[int]] = {k: [] for k in keys}
     for i in range(len(entities)):
         if parents[i] is not None:
             members[bottommost(i, parents)].append(i)
     for i in sorted(set(roots) - set(keys)):
-        anchor = _floor_anchor(entities, keys, i, config)
+        anchor = floor_anchor([entities[k] for k in keys], entities[i], config)
         if anchor is None:
             members[i] = []
         else:
-            members[anchor].append(i)
+            members[keys[anchor]].append(i)
     return sorted((k, sorted(m)) for k, m in members.items()), parents
 
 
-def _floor_anchor(
-    entities: Sequence[Entity], keys: Sequence[int], index: int, config: SupportConfig
-) -> int | None:
-    """The key entity whose footprint is horizontally nearest an unsupported object, if
-    within `floor_anchor_radius`."""
-    xy = np.array(entities[index].box.center[:2])
-    distances = [(entities[k].box.horizontal_distance_to(xy), k) for k in keys]
+def floor_anchor(keys: Sequence[Entity], entity: Entity, config: SupportConfig) -> int | None:
+    """Index of the key entity whose footprint is horizontally nearest an unsupported object,
+    if within `floor_anchor_radius` (the floor rule), else None."""
+    xy = np.array(entity.box.center[:2])
+    distances = [(key.box.horizontal_distance_to(xy), k) for k, key in enumerate(keys)]
     near = [(d, k) for d, k in distances if d <= config.floor_anchor_radius]
     return min(near)[1] if near else None

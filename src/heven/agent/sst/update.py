@@ -1,0 +1,471 @@
+"""Continuous SST update from observations (paper Sec. 3.2.3).
+
+`SSTUpdater(sst, builder).observe(observation)` localises the frame's detections (3D boxes
+from depth, `heven.agent.perception`; features from the embedder), then `apply`:
+
+1. Match. Each sighting is matched to the nearest entity (key entity or member) of the same
+   label, or of feature cosine >= `match_similarity`, whose box, grown by `match_radius`,
+   holds the sighting's centre, or whose centre lies within `match_radius` of it. A matched
+   entity regains confidence (c += gain * (1 - c)), counts a view and takes the new box; a
+   key entity that moved adds its displacement to its room's tally.
+2. Decay. A member not matched whose recorded centre is in view — inside the image, in front
+   of the camera within `max_range`, and not hidden: the depth measured at its pixel is not
+   shorter than its own depth by more than `occlusion_margin` — loses confidence
+   (c *= decay) and is removed below `remove_below`. A member out of view, occluded, or at a
+   pixel without depth keeps its confidence.
+3. New and moved. An unmatched sighting that matches (label and feature cosine >=
+   `move_similarity`) a member not seen in this frame is that member, moved: it leaves its old
+   pillar. Other unmatched sightings are new once seen in `confirm_views` frames (pending
+   sightings are matched like entities). Either way the object is attached to the pillar that
+   now supports it (`support.supports`, against every key entity and member), else by the
+   floor rule; furniture-sized objects that nothing supports start a new pillar, placed in its
+   room's nearest area.
+4. Restructure. The room whose tally of key-entity displacements exceeds
+   `displacement_threshold`, or whose pillar count changed by `count_fraction` of its count at
+   the last (re)build, is rebuilt locally: its pillars re-clustered into areas, re-captioned,
+   its area reachability edges recomputed. Areas whose pillars changed are re-captioned (and
+   their room). A full rebuild happens only on request (`rebuild`).
+
+Rooms are known from the area ids ("area:<room>.<k>"), so depths 2 and 3 restructure; at
+depth 1 pillars and at depth 0 objects are kept current without any restructuring.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from heven.agent.perception.backproject import BoxEstimateConfig, backproject, estimate_box
+from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
+from heven.agent.sst.build import SSTBuilder, id_order, make_pillar
+from heven.agent.sst.model import SST, Entity, SSTNode
+from heven.agent.sst.support import floor_anchor, is_key_sized, supporter_of
+from heven.core import Box3D, Frame, InputError, Observation
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class UpdateConfig:
+    """Continuous-update parameters (module docstring; metres, fractions).
+
+    decay / gain: confidence factor when in view and not seen / share of the gap to 1 regained
+    when seen. remove_below: reliability threshold. max_range: farther entities count as out
+    of view. occlusion_margin: depth tolerance of the visibility test. match_radius /
+    match_similarity / move_similarity: the matching rules. confirm_views: frames a new object
+    must be seen in before it is added. displacement_threshold / count_fraction: the local
+    reconstruction triggers. recaption: re-caption the areas (and rooms) whose pillars changed.
+    """
+
+    decay: float = 0.6
+    gain: float = 0.5
+    remove_below: float = 0.25
+    max_range: float = 4.0
+    occlusion_margin: float = 0.1
+    match_radius: float = 0.3
+    match_similarity: float = 0.85
+    move_similarity: float = 0.9
+    confirm_views: int = 2
+    displacement_threshold: float = 0.5
+    count_fraction: float = 0.25
+    recaption: bool = True
+    box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.decay < 1.0 and 0.0 <= self.gain <= 1.0):
+            raise InputError(f"update config: decay in (0, 1), gain in [0, 1]: {self}")
+        if self.confirm_views < 1 or min(self.max_range, self.match_radius) <= 0:
+            raise InputError(f"update config: confirm_views >= 1, ranges > 0: {self}")
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """A localised detection: label, attributes, world box, (D,) unit feature, score."""
+
+    label: str
+    attributes: dict[str, str]
+    box: Box3D
+    embedding: np.ndarray
+    score: float
+
+
+@dataclass
+class UpdateReport:
+    """What one `apply` changed: entity ids per outcome, and the rooms rebuilt."""
+
+    seen: list[str] = field(default_factory=list)
+    decayed: list[str] = field(default_factory=list)
+    removed: list[str] = field(default_factory=list)
+    added: list[str] = field(default_factory=list)
+    moved: list[str] = field(default_factory=list)
+    rebuilt_rooms: list[int] = field(default_factory=list)
+
+
+def view_state(point: np.ndarray, frame: Frame, config: UpdateConfig) -> str:
+    """ "visible", "occluded" or "out_of_view" for a world point (3,) in a frame (module
+    docstring, step 2); a pixel without depth counts as occluded (unknown)."""
+    camera_from_world = np.linalg.inv(np.asarray(frame.world_from_camera, float))
+    x, y, z = (camera_from_world @ np.append(np.asarray(point, float), 1.0))[:3]
+    if z <= 1e-3 or z > config.max_range:
+        return "out_of_view"
+    k = frame.intrinsics
+    u, v = round(k.fx * x / z + k.cx), round(k.fy * y / z + k.cy)
+    if not (0 <= u < k.width and 0 <= v < k.height):
+        return "out_of_view"
+    measured = float(frame.depth[v, u])
+    if not math.isfinite(measured) or measured < z - config.occlusion_margin:
+        return "occluded"
+    return "visible"
+
+
+def _entity_of(sighting: Sighting, entity_id: str) -> Entity:
+    return Entity(
+        id=entity_id,
+        label=sighting.label,
+        attributes=dict(sighting.attributes),
+        box=sighting.box,
+        embedding=np.asarray(sighting.embedding, np.float32),
+        confidence=float(sighting.score),
+        n_views=1,
+    )
+
+
+@dataclass
+class _Pending:
+    entity: Entity
+    views: int
+
+
+class SSTUpdater:
+    """Keeps one SST current (module docstring). `builder` holds the agent's grid, rooms and
+    VLM, and the build config; `embedder` gives detection features (default: the offline
+    description embedder, as the object map's)."""
+
+    def __init__(
+        self,
+        sst: SST,
+        builder: SSTBuilder,
+        config: UpdateConfig | None = None,
+        embedder: DetectionEmbedder | None = None,
+    ) -> None:
+        self.sst, self.builder = sst, builder
+        self.config = config or UpdateConfig()
+        self._embedder = embedder
+        self._pending: list[_Pending] = []
+        self._reset_tallies()
+
+    # ----------------------------------------------------------------- entry points
+
+    def observe(self, observation: Observation) -> UpdateReport:
+        """Update the tree from one observation."""
+        return self.apply(self.sightings(observation), observation.frame)
+
+    def sightings(self, observation: Observation) -> list[Sighting]:
+        """The observation's detections with a usable 3D box, localised."""
+        frame, boxed = observation.frame, []
+        for detection in observation.detections:
+            if np.asarray(detection.mask).shape != frame.depth.shape:
+                continue
+            points = backproject(
+                np.asarray(detection.mask, bool),
+                frame.depth,
+                frame.intrinsics,
+                frame.world_from_camera,
+            )
+            box = estimate_box(points, self.config.box)
+            if box is not None:
+                boxed.append((detection, box))
+        if not boxed:
+            return []
+        if self._embedder is None:
+            self._embedder = DescriptionEmbedder()
+        features = self._embedder.embed_detections(frame, [d for d, _ in boxed])
+        return [
+            Sighting(d.label, dict(d.attributes), box, np.asarray(f, np.float32), d.score)
+            for (d, box), f in zip(boxed, features, strict=True)
+        ]
+
+    def rebuild(self) -> SST:
+        """A full rebuild from the tree's current entities (on request only)."""
+        self.sst = self.builder.build(self.sst.entities())
+        self._reset_tallies()
+        return self.sst
+
+    def apply(self, sightings: Sequence[Sighting], frame: Frame) -> UpdateReport:
+        """Update the tree from localised sightings made in `frame` (module docstring)."""
+        report = UpdateReport()
+        changed: set[str] = set()  # leaves whose members changed
+        entities = {e.id: e for e in self.sst.entities()}
+        leaf_of = self._leaf_index()
+        matched, unmatched = self._match(sightings, list(entities.values()))
+        for entity_id, sighting in matched.items():
+            self._see(entities[entity_id], sighting, leaf_of[entity_id])
+            report.seen.append(entity_id)
+        for entity_id, entity in entities.items():
+            leaf = self.sst.node(leaf_of[entity_id])
+            furniture = leaf.kind == "pillar" and leaf.key is entity
+            if entity_id in matched or (
+                furniture and is_key_sized(entity, self.builder.config.support)
+            ):
+                continue
+            if view_state(np.array(entity.box.center), frame, self.config) != "visible":
+                continue
+            entity.confidence *= self.config.decay
+            report.decayed.append(entity_id)
+            if entity.confidence < self.config.remove_below:
+                self._remove(entity, leaf)
+                report.removed.append(entity_id)
+                changed.add(leaf.id)
+        for sighting in unmatched:
+            moved = self._moved(sighting, entities, set(matched) | set(report.removed))
+            if moved is not None:
+                old_leaf = self.sst.node(leaf_of[moved.id])
+                self._remove(moved, old_leaf)
+                changed.add(old_leaf.id)
+                moved.box, moved.n_views = sighting.box, moved.n_views + 1
+                moved.confidence = max(moved.confidence, float(sighting.score))
+                changed.add(self._attach(moved))
+                report.moved.append(moved.id)
+                continue
+            confirmed = self._confirm(sighting)
+            if confirmed is not None:
+                changed.add(self._attach(confirmed))
+                report.added.append(confirmed.id)
+        changed = {leaf for leaf in changed if leaf in self.sst.nodes}
+        report.rebuilt_rooms = self._restructure()
+        if self.config.recaption:
+            self._recaption(changed, set(report.rebuilt_rooms))
+        return report
+
+    # ----------------------------------------------------------------- steps
+
+    def _leaf_index(self) -> dict[str, str]:
+        """Entity id -> id of the leaf holding it."""
+        index = {}
+        for leaf in self.sst.leaves():
+            for entity in ([leaf.key] if leaf.key is not None else []) + leaf.members:
+                index[entity.id] = leaf.id
+        return index
+
+    def _same(self, entity: Entity, sighting: Sighting, similarity: float) -> bool:
+        if entity.label == sighting.label:
+            return True
+        return float(np.dot(entity.embedding, sighting.embedding)) >= similarity
+
+    def _near(self, entity: Entity, sighting: Sighting) -> float | None:
+        """Distance (m) between the centres if the sighting is near the entity, else None."""
+        centre = np.array(sighting.box.center)
+        distance = float(np.linalg.norm(np.array(entity.box.center) - centre))
+        if distance <= self.config.match_radius:
+            return distance
+        inside = entity.box.contains(centre, -self.config.match_radius)[0]
+        return distance if inside else None
+
+    def _match(
+        self, sightings: Sequence[Sighting], entities: Sequence[Entity]
+    ) -> tuple[dict[str, Sighting], list[Sighting]]:
+        """Greedy one-to-one matching by centre distance (module docstring, step 1)."""
+        pairs = []
+        for s, sighting in enumerate(sightings):
+            for entity in entities:
+                if not self._same(entity, sighting, self.config.match_similarity):
+                    continue
+                distance = self._near(entity, sighting)
+                if distance is not None:
+                    pairs.append((distance, s, entity.id))
+        matched: dict[str, Sighting] = {}
+        used: set[int] = set()
+        for _, s, entity_id in sorted(pairs, key=lambda p: (p[0], p[1], id_order(p[2]))):
+            if s not in used and entity_id not in matched:
+                matched[entity_id] = sightings[s]
+                used.add(s)
+        return matched, [s for i, s in enumerate(sightings) if i not in used]
+
+    def _see(self, entity: Entity, sighting: Sighting, leaf_id: str) -> None:
+        entity.confidence += self.config.gain * (1.0 - entity.confidence)
+        entity.n_views += 1
+        leaf = self.sst.node(leaf_id)
+        if leaf.key is entity:
+            shift = float(np.linalg.norm(np.subtract(sighting.box.center, entity.box.center)[:2]))
+            room = self._room_number(leaf_id)
+            if room is not None:
+                self._displacement[room] = self._displacement.get(room, 0.0) + shift
+            leaf.center = np.array(sighting.box.center[:2], float)
+        entity.box = sighting.box
+
+    def _moved(
+        self,
+        sighting: Sighting,
+        entities: dict[str, Entity],
+        excluded: set[str],
+    ) -> Entity | None:
+        """The member this sighting shows moved, if any (module docstring, step 3)."""
+        keys = {leaf.key.id for leaf in self.sst.leaves() if leaf.kind == "pillar" and leaf.key}
+        candidates = [
+            e
+            for e in entities.values()
+            if e.id not in excluded
+            and e.id not in keys
+            and e.label == sighting.label
+            and float(np.dot(e.embedding, sighting.embedding)) >= self.config.move_similarity
+        ]
+        if not candidates:
+            return None
+        return max(candidates, key=lambda e: float(np.dot(e.embedding, sighting.embedding)))
+
+    def _confirm(self, sighting: Sighting) -> Entity | None:
+        """The new entity once the sighting has been seen `confirm_views` times, else None."""
+        for pending in self._pending:
+            if self._same(pending.entity, sighting, self.config.match_similarity) and (
+                self._near(pending.entity, sighting) is not None
+            ):
+                pending.views += 1
+                pending.entity.box = sighting.box
+                break
+        else:
+            pending = _Pending(_entity_of(sighting, self._new_id()), 1)
+            self._pending.append(pending)
+        if pending.views < self.config.confirm_views:
+            return None
+        self._pending.remove(pending)
+        pending.entity.n_views = pending.views
+        return pending.entity
+
+    def _new_id(self) -> str:
+        used = [e.id for e in self.sst.entities()] + [p.entity.id for p in self._pending]
+        numbers = [int(i.split(":")[1]) for i in used if i.split(":")[-1].isdigit()]
+        return f"object:{max(numbers, default=0) + 1}"
+
+    def _remove(self, entity: Entity, leaf: SSTNode) -> None:
+        """Take an entity out of its leaf; a leaf left without its object goes."""
+        if leaf.key is entity:
+            self.sst.detach(leaf.id)  # an L0 object, or a lone floor pillar
+            return
+        leaf.members = [m for m in leaf.members if m is not entity]
+
+    def _attach(self, entity: Entity) -> str:
+        """Put an entity where it now belongs (module docstring, step 3); the leaf's id."""
+        sst, support = self.sst, self.builder.config.support
+        if sst.depth == 0:
+            node = SSTNode(entity.id, "object", SST.ROOT, [], "", _xy(entity), key=entity)
+            return self._insert(node, SST.ROOT)
+        pillars = [leaf for leaf in sst.leaves() if leaf.key is not None]
+        pool = [e for p in pillars for e in (p.key, *p.members)]
+        owners = [p for p in pillars for _ in (p.key, *p.members)]
+        below = supporter_of([*pool, entity], len(pool), support)
+        pillar = owners[below] if below is not None else None
+        if pillar is None and not is_key_sized(entity, support):
+            anchor = floor_anchor([p.key for p in pillars], entity, support)  # type: ignore[misc]
+            pillar = pillars[anchor] if anchor is not None else None
+        if pillar is not None:
+            pillar.members = sorted([*pillar.members, entity], key=lambda e: id_order(e.id))
+            return pillar.id
+        node = make_pillar(entity, [])
+        return self._insert(node, self._area_for(node))
+
+    def _area_for(self, pillar: SSTNode) -> str:
+        """The parent of a new pillar: the nearest area of its room (the root if none)."""
+        if self.sst.depth == 1:
+            return SST.ROOT
+        room = self.builder.room_of(pillar.key.box)  # type: ignore[union-attr]
+        areas = [a for a in self.sst.of_kind("area") if self._room_number(a.id) == room]
+        if not areas:
+            areas = self.sst.of_kind("area")
+        if not areas:
+            return SST.ROOT
+        return min(areas, key=lambda a: float(np.linalg.norm(a.center - pillar.center))).id
+
+    def _insert(self, node: SSTNode, parent: str) -> str:
+        node.parent = parent
+        self.sst.nodes[node.id] = node
+        self.sst.node(parent).children.append(node.id)
+        return node.id
+
+    # ----------------------------------------------------------------- structure
+
+    def _room_number(self, node_id: str) -> int | None:
+        """The room of a pillar or area, from its area's id; None above depth 2."""
+        node = self.sst.node(node_id)
+        while node.kind not in ("area", "root"):
+            node = self.sst.node(node.parent)  # type: ignore[arg-type]
+        if node.kind != "area":
+            return None
+        return int(node.id.split(":")[1].split(".")[0])
+
+    def _room_pillars(self) -> dict[int, list[SSTNode]]:
+        rooms: dict[int, list[SSTNode]] = {}
+        for leaf in self.sst.leaves():
+            room = self._room_number(leaf.id) if leaf.kind == "pillar" else None
+            if room is not None:
+                rooms.setdefault(room, []).append(leaf)
+        return rooms
+
+    def _reset_tallies(self) -> None:
+        self._displacement: dict[int, float] = {}
+        self._counts = {room: len(p) for room, p in self._room_pillars().items()}
+
+    def _restructure(self) -> list[int]:
+        """Rebuild the rooms that passed a trigger (module docstring, step 4)."""
+        rebuilt = []
+        for room, pillars in sorted(self._room_pillars().items()):
+            baseline = self._counts.get(room, 0)
+            count_change = abs(len(pillars) - baseline) / max(baseline, 1)
+            moved = self._displacement.get(room, 0.0)
+            if moved > self.config.displacement_threshold or (
+                count_change >= self.config.count_fraction
+            ):
+                self.rebuild_room(room)
+                rebuilt.append(room)
+                self._displacement[room] = 0.0
+                self._counts[room] = len(pillars)
+        return rebuilt
+
+    def rebuild_room(self, room: int) -> None:
+        """Re-cluster one room's pillars into areas, re-caption, relink (local
+        reconstruction)."""
+        sst, builder = self.sst, self.builder
+        pillars = sorted(self._room_pillars().get(room, []), key=lambda p: id_order(p.id))
+        areas = {p.parent for p in pillars}
+        parent = sst.node(next(iter(areas))).parent if areas else None  # type: ignore[arg-type]
+        if parent is None:
+            return
+        for area_id in areas:
+            area = sst.nodes.pop(area_id)  # type: ignore[arg-type]
+            sst.node(area.parent).children.remove(area_id)  # type: ignore[arg-type]
+            sst.reach = {k: v for k, v in sst.reach.items() if area_id not in k}
+        for pillar in pillars:
+            pillar.parent = None
+        builder.usage = sst.usage
+        builder.add_areas(sst, parent, room, pillars)
+        new_areas = {p.parent for p in pillars}
+        if sst.node(parent).kind == "room":
+            builder.caption_room(sst, parent)
+            builder.link(sst, parent)
+        else:
+            builder.link(sst, parent, involving=new_areas)  # type: ignore[arg-type]
+        sst.usage = builder.usage
+
+    def _recaption(self, leaves: set[str], rebuilt_rooms: set[int]) -> None:
+        """Re-caption the areas holding changed leaves, then their rooms (rooms rebuilt in
+        this frame are already fresh)."""
+        builder, sst = self.builder, self.sst
+        builder.usage = sst.usage
+        areas = {sst.node(leaf).parent for leaf in leaves}
+        areas = {a for a in areas if a is not None and sst.node(a).kind == "area"}
+        areas = {a for a in areas if self._room_number(a) not in rebuilt_rooms}
+        for area in sorted(areas, key=id_order):
+            sst.node(area).caption = builder.caption(
+                [sst.describe(c) for c in sst.node(area).children]
+            )
+        rooms = {sst.node(a).parent for a in areas}
+        for room in sorted(r for r in rooms if r is not None and sst.node(r).kind == "room"):
+            builder.caption_room(sst, room)
+        sst.usage = builder.usage
+
+
+def _xy(entity: Entity) -> np.ndarray:
+    return np.array(entity.box.center[:2], float)
