@@ -94,3 +94,18 @@ def test_bad_config_is_an_input_error():
         ExploreConfig(observe_every=0)
     with pytest.raises(InputError):
         ExploreConfig(step_budget=0.0)
+
+
+def test_a_robot_starting_in_a_narrow_niche_escapes_the_inflated_zone():
+    # two rooms as TWO_ROOMS without furniture; the robot starts in a 0.62 m wide niche between
+    # two boxes by the west wall: on the 5 cm grid its cell centres are 0.30 m from the boxes'
+    # cells, more than the escape clearance (0.26 m), less than the planning radius (0.32 m),
+    # and the niche's mouth, where planning is possible, is farther than the 0.3 m snap
+    niche = [Box((0.0, 0.92, 0.0), (0.8, 1.19, 1.0)), Box((0.0, 1.81, 0.0), (0.8, 2.08, 1.0))]
+    home = [*TWO_ROOMS[:6], *niche]
+    free = true_free(BoxRobot(home, Pose2D(2.0, 0.5)), 9.0, 3.0)
+    start = Pose2D(0.4, 1.5, 0.0)
+    stranded = explore(BoxRobot(home, start), ExploreConfig(escape_radius=0.0))
+    escaped = explore(BoxRobot(home, start), ExploreConfig())
+    assert stranded.map.explored_fraction(free, np.zeros(2), RES) < 0.9
+    assert escaped.map.explored_fraction(free, np.zeros(2), RES) >= 0.95

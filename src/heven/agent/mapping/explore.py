@@ -209,17 +209,19 @@ class _Explorer:
         self.observe()
 
     def planning_grid(self) -> FloorGrid:
-        """The map's cells traversable at `planning_radius`; if the robot stands in a patch of
-        them smaller than the disc of `escape_radius` (it started close to an obstacle), the
-        cells within `escape_radius` traversable at `escape_clearance` are added, so that it
-        can leave."""
+        """The map's cells traversable at `planning_radius`. A robot stranded off them (its
+        nearest such cell beyond the grid's snap distance, or in a patch smaller than the disc
+        of `escape_radius`: it started close to obstacles) may also use the cells within
+        `escape_radius` that are traversable at `escape_clearance`, so that it can leave."""
         cfg, occupancy = self.config, self.map
         grid = occupancy.to_floor_grid(cfg.planning_radius)
         pose = self.robot.pose
         if grid.free.any():
-            row, col = grid.to_cell(grid.nearest_free(pose.xy))
+            nearest = grid.nearest_free(pose.xy)
+            row, col = grid.to_cell(nearest)
             patch = np.count_nonzero(grid.components() == grid.components()[row, col])
-            if patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
+            close = np.linalg.norm(nearest - pose.xy) <= grid.snap_distance
+            if close and patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
                 return grid
         rows, cols = np.indices(grid.shape)
         centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution

@@ -344,14 +344,14 @@ class OccupancyMap:
         )
 
     def _footprint(self, pose: Pose2D) -> np.ndarray:
-        """Centres (N, 2) of the cells under the robot's footprint disc."""
+        """Centres (N, 2) of the cells whose centres lie within the robot's radius of `pose`."""
         res, radius = self.resolution, self.config.robot_radius
         reach = math.ceil(radius / res) + 1
-        offsets = np.arange(-reach, reach + 1) * res
+        centre_cell = np.floor((pose.xy - self.origin) / res)
+        offsets = np.arange(-reach, reach + 1)
         gx, gy = np.meshgrid(offsets, offsets)
-        centres = np.stack([gx.ravel(), gy.ravel()], axis=1) + pose.xy
-        # snap to cell centres of the grid, keep those within the radius
-        centres = (np.floor((centres - self.origin) / res) + 0.5) * res + self.origin
+        cells = centre_cell + np.stack([gx.ravel(), gy.ravel()], axis=1)
+        centres = self.origin + (cells + 0.5) * res
         return centres[np.linalg.norm(centres - pose.xy, axis=1) <= radius]
 
     def _apply(self, evidence: _Evidence) -> None:
