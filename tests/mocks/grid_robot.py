@@ -24,7 +24,24 @@ from heven.core import (
 from heven.core.grid import FloorGrid
 
 RESOLUTION = 0.05
-_INTRINSICS = CameraIntrinsics.from_fov(4, 3, math.radians(90))
+# A "camera" looking straight down at the floor plan: pixel (row, col) at depth 1 m
+# back-projects to the world point (col, row) * RESOLUTION, so that a detection's mask pixel
+# says where the object is.
+_FRAME_SHAPE = (120, 160)  # rows, cols: 6 m x 8 m
+_INTRINSICS = CameraIntrinsics(
+    _FRAME_SHAPE[1], _FRAME_SHAPE[0], 1 / RESOLUTION, 1 / RESOLUTION, 0.0, 0.0
+)
+_WORLD_FROM_CAMERA = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -1.0], [0, 0, 0, 1]])
+
+
+@dataclass(frozen=True)
+class Seen:
+    """An object the robot sees: its label, floor position (2,) m, attributes, score."""
+
+    label: str
+    xy: tuple[float, float]
+    attributes: dict = field(default_factory=dict)
+    score: float = 0.9
 
 
 def open_floor(width: float, height: float, walls: list[tuple] = ()) -> np.ndarray:
@@ -50,14 +67,15 @@ def floor_grid(blocked: np.ndarray, robot_radius: float = 0.2) -> FloorGrid:
 class GridRobot:
     """A unicycle whose centre may not enter cells within `radius` of a blocked cell.
 
-    `sees(pose)` gives the detections of an observation at a pose (none by default).
+    `sees(pose)` gives the objects (`Seen`) detected in an observation at a pose (none by
+    default).
     """
 
     blocked: np.ndarray
     start: Pose2D
     radius: float = 0.2
     rate: float = 20.0
-    sees: Callable[[Pose2D], list[Detection]] = lambda pose: []
+    sees: Callable[[Pose2D], list[Seen]] = lambda pose: []
     time_source: Clock = field(default_factory=VirtualClock)
 
     def __post_init__(self) -> None:
@@ -85,8 +103,14 @@ class GridRobot:
         return 0 <= row < h and 0 <= col < w and bool(self._free[row, col])
 
     def observe(self) -> Observation:
-        frame = Frame(self.clock.now(), np.ones((3, 4), np.float32), _INTRINSICS, np.eye(4))
-        return Observation(self.clock.now(), self._pose, frame, tuple(self.sees(self._pose)))
+        now = self.clock.now()
+        frame = Frame(now, np.ones(_FRAME_SHAPE, np.float32), _INTRINSICS, _WORLD_FROM_CAMERA)
+        detections = []
+        for seen in self.sees(self._pose):
+            mask = np.zeros(_FRAME_SHAPE, dtype=bool)
+            mask[round(seen.xy[1] / RESOLUTION), round(seen.xy[0] / RESOLUTION)] = True
+            detections.append(Detection(seen.label, seen.score, mask, dict(seen.attributes)))
+        return Observation(now, self._pose, frame, tuple(detections))
 
     def send_command(self, command: VelocityCommand) -> MotionResult:
         self.commands.append(command)

@@ -57,6 +57,15 @@ class ControllerConfig:
         return 1.0 / self.rate
 
 
+def approach_region(grid: FloorGrid, xy: np.ndarray, radius: float) -> np.ndarray:
+    """(H, W) bool: the free cells within `radius` m of the point `xy` (2,), or, when no free
+    cell is that close (a point inside furniture), within the nearest free cell's distance plus
+    two cells."""
+    nearest = grid.nearest_free(xy)
+    reach = max(radius, float(np.linalg.norm(nearest - xy)) + 2 * grid.resolution)
+    return grid.success_region(xy, reach)
+
+
 class ControlStatus(enum.Enum):
     IDLE = "idle"  # no command yet, or halted
     MOVING = "moving"  # following a path to a GoTo
@@ -128,17 +137,9 @@ class ReactiveController:
         else:
             self.current, self.status = command, ControlStatus.IDLE
 
-    def goal_mask(self, target: GoTo) -> np.ndarray:
-        """(H, W) bool: free cells within the target's radius, or within the distance of the
-        nearest free cell plus two cells when no free cell is that close."""
-        grid = self.grid
-        nearest = grid.nearest_free(target.xy)
-        reach = max(target.radius, float(np.linalg.norm(nearest - target.xy)) + 2 * grid.resolution)
-        return grid.success_region(target.xy, reach)
-
     def _plan(self, pose: Pose2D) -> None:
         assert isinstance(self.current, GoTo)
-        goal = self.goal_mask(self.current)
+        goal = approach_region(self.grid, self.current.xy, self.current.radius)
         try:
             path = self.grid.shortest_path(pose.xy, goal)
         except (InputError, ValueError) as error:

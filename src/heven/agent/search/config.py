@@ -1,0 +1,64 @@
+"""Parameters of the tree-of-thought engine (paper Sec. 3.3) and its strategy variants."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from heven.core import InputError
+
+#: The traversal strategies of the paper's Fig. 14: the full utility; distance only ("Dis":
+#: every score taken as 1); score only ("Sc": lambda = 0); siblings first without
+#: backtracking ("Sib": tau_u = 0, so a parent's children are exhausted before moving on).
+STRATEGIES: tuple[str, ...] = ("utility", "distance", "score", "siblings")
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """k: children kept per node at each pruning level (paper: 2). lam: lambda, the weight of
+    the geodesic distance in U(v) = s_v / (1 + lam * d) (paper: 0.1 per metre).
+
+    tau_u: the utility threshold. A documented default, not tuned: with lam = 0.1 a sibling
+    stays worth the detour while its score exceeds 0.1 * (1 + 0.1 d), e.g. a 0.15-score sibling
+    within 5 m or a 0.2 one within 10 m; below that the engine backtracks a level.
+
+    strategy: one of STRATEGIES. speculative: push the best room, area and pillar as each
+    pruning level resolves (else wait for the full pruning before moving). max_rounds: logical
+    prunings (the first plus re-prunings after an exhausted sub-tree).
+
+    Verification: pillar_radius, m, how close to a pillar's key entity the robot stands to
+    look at it (added to half the entity's footprint diagonal, at most `pillar_radius_max`);
+    stop_radius, m, how close to a confirmed target it drives before STOP (inside the 1 m
+    success radius with the controller's arrival tolerance); confirm_confidence: the VLM
+    confidence a positive verification needs; min_detection_score: detections below it are
+    not candidates; look_angles: rad, headings relative to the pillar tried at close range;
+    revisit_radius, m: a candidate within this distance of one already checked is not sent to
+    the VLM again.
+    """
+
+    k: int = 2
+    lam: float = 0.1
+    tau_u: float = 0.1
+    strategy: str = "utility"
+    speculative: bool = True
+    max_rounds: int = 6
+    pillar_radius: float = 0.5
+    pillar_radius_max: float = 1.6
+    stop_radius: float = 0.5
+    confirm_confidence: float = 0.5
+    min_detection_score: float = 0.2
+    look_angles: tuple[float, ...] = (0.0, 0.6, -0.6)
+    revisit_radius: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise InputError(f"unknown strategy {self.strategy!r} (known: {', '.join(STRATEGIES)})")
+        if self.k < 1 or self.lam < 0 or self.tau_u < 0 or self.max_rounds < 1:
+            raise InputError(f"search needs k >= 1, lam >= 0, tau_u >= 0, max_rounds >= 1: {self}")
+
+    @property
+    def effective_lam(self) -> float:
+        return 0.0 if self.strategy == "score" else self.lam
+
+    @property
+    def effective_tau(self) -> float:
+        return 0.0 if self.strategy == "siblings" else self.tau_u

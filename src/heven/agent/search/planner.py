@@ -1,0 +1,283 @@
+"""The search planner: the tree-of-thought engine driving the runtime (paper Sec. 3.3-3.4).
+
+1. Parse the query (target category and attributes); if the VLM fails, take the first word of
+   the query that names a mapped object's label, else its last word.
+2. Prune the SST (`pruning.prune`). Speculative mode sends the robot towards the best room,
+   then the best area, then the best pillar as each level resolves; blocking mode sends it
+   only when the pruning is complete.
+3. Traverse the pruned sub-tree (`traversal.Traversal`): drive to each chosen leaf, look at it
+   from close range (several headings) and send each candidate of the target category to the
+   VLM `verify`. A confirmed candidate: drive next to it and STOP.
+4. While the robot moves, every camera frame's candidates go to the VLM (`watch`); a positive
+   answer interrupts the drive for a close-range check of that candidate.
+5. An exhausted sub-tree: remove the visited leaves and prune again (at most `max_rounds`
+   prunings); with no leaf left the episode ends without STOP, the reason said.
+
+Every decision is written to `decisions` with its clock time.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import re
+from collections.abc import Callable, Generator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from heven.agent.runtime.commands import Face, GoTo
+from heven.agent.runtime.controller import approach_region
+from heven.agent.runtime.effects import (
+    Arrive,
+    Ask,
+    Effect,
+    Interrupt,
+    Look,
+    Mark,
+    PlanResult,
+    Send,
+)
+from heven.agent.search.config import SearchConfig
+from heven.agent.search.pruning import Pruned, prune
+from heven.agent.search.sightings import Sighting, sightings
+from heven.agent.search.traversal import Choice, Traversal
+from heven.agent.sst.model import SST, SSTNode
+from heven.core import VLM, Clock, Observation, Pose2D
+from heven.core.grid import FloorGrid
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One decision of the planner: clock time (s), what kind ("parse", "prune", "go",
+    "verify", "sighting", "stop", "give_up", "fallback") and a readable account."""
+
+    time: float
+    kind: str
+    text: str
+
+    def to_dict(self) -> dict:
+        return {"time": round(self.time, 3), "kind": self.kind, "text": self.text}
+
+
+class SearchPlanner:
+    """Implements `heven.agent.runtime.Planner` for one query over one SST.
+
+    grid: the agent's floor grid (geodesic distances to leaves). pose: the robot's current
+    pose. clock: the runtime's clock (decision times).
+    """
+
+    def __init__(
+        self,
+        sst: SST,
+        vlm: VLM,
+        query: str,
+        grid: FloorGrid,
+        pose: Callable[[], Pose2D],
+        clock: Clock,
+        config: SearchConfig | None = None,
+    ) -> None:
+        self.sst, self.vlm, self.query, self.grid = sst, vlm, query, grid
+        self.pose, self.clock = pose, clock
+        self.config = config or SearchConfig()
+        self.category: str | None = None
+        self.decisions: list[Decision] = []
+        self.visited: list[str] = []
+        self._checked: list[np.ndarray] = []  # candidates sent to the VLM on the move
+        self._rejected: list[np.ndarray] = []  # candidates rejected at close range
+
+    # ------------------------------------------------------------------ the course of action
+
+    def run(self) -> Generator[Effect, Any, PlanResult]:
+        parsed = yield Ask(lambda: self.vlm.parse_query(self.query), "parse_query")
+        self.category = self._category(parsed)
+        cfg = self.config
+        tree, previous = self.sst, {}
+        for round_ in range(1, cfg.max_rounds + 1):
+            if not tree.leaves():
+                break
+            pruned = yield from prune(tree, self.query, self.vlm, cfg.k, previous, self._on_level)
+            previous.update(pruned.scores)
+            self._note_pruning(round_, pruned)
+            traversal = Traversal(pruned, cfg, self._leaf_distance, self._node_distance)
+            choice = traversal.first()
+            while choice is not None:
+                self._note_choice(choice, pruned)
+                found = yield from self._visit(tree.node(choice.leaf))
+                if found:
+                    return PlanResult("stop", f"{self.category} confirmed at close range")
+                traversal.visit(choice.leaf)
+                self.visited.append(choice.leaf)
+                choice = traversal.next(choice.leaf)
+            tree = tree.remove_leaves(traversal.visited)
+        searched = len(set(self.visited))
+        reason = f"no {self.category} found at any of the {searched} places searched"
+        if tree.leaves():
+            reason += f" in {cfg.max_rounds} prunings"
+        self._note("give_up", reason)
+        return PlanResult("gave_up", reason)
+
+    def _category(self, parsed: Any) -> str:
+        if parsed.ok and parsed.category:
+            attributes = ", ".join(f"{k} {v}" for k, v in sorted(parsed.attributes.items()))
+            self._note(
+                "parse", f"target: {parsed.category}" + (f" ({attributes})" if attributes else "")
+            )
+            return parsed.category
+        labels = {e.label for e in self.sst.entities()}
+        words = [w for w in re.findall(r"[a-z_]+", self.query.lower())]
+        category = next((w for w in words if w in labels), words[-1] if words else "object")
+        self._note("fallback", f"query parsing failed ({parsed.error}); target taken as {category}")
+        return category
+
+    def _on_level(self, level: int, best: str) -> Effect | None:
+        """Speculative execution: head for the best node of each resolved level."""
+        node = self.sst.node(best)
+        if not self.config.speculative or node.kind in ("pillar", "object"):
+            return None  # the traversal sends the robot to its first leaf
+        self._note("go", f"heading for {best} while the next level is scored")
+        return Send(GoTo(node.center, self._room_radius(), best))
+
+    def _visit(self, leaf: SSTNode) -> Generator[Effect, Any, bool]:
+        """Drive to a leaf and verify it; True when the target was confirmed (robot at it)."""
+        target = GoTo(leaf.center, self._leaf_radius(leaf), leaf.id)
+        yield Send(target)
+        outcome = yield Arrive()
+        while isinstance(outcome, Interrupt):
+            if (yield from self._check_sighting(outcome.tag)):
+                return True
+            yield Send(target)
+            outcome = yield Arrive()
+        if not outcome.reached:
+            self._note("go", f"{leaf.id} is unreachable on the agent's map: skipped")
+            return False
+        return (yield from self._look_at(leaf.center, leaf.id))
+
+    def _look_at(self, center: np.ndarray, what: str) -> Generator[Effect, Any, bool]:
+        """Close-range verification: face `center` at each look angle, verify candidates."""
+        yield Mark("verifying")
+        rejected = 0
+        here = self.pose().xy
+        for angle in self.config.look_angles:
+            yield Send(Face(here + _rotate(center - here, angle), what))
+            yield Arrive()
+            observation = yield Look()
+            for sighting in sightings(observation, self.category, self.config.min_detection_score):
+                if self._near(sighting.xy, self._rejected):
+                    continue
+                answer = yield Ask(
+                    lambda s=sighting: self.vlm.verify(self.query, s.view()), "verify"
+                )
+                if self._positive(answer):
+                    self._note(
+                        "verify",
+                        f"{what}: {sighting.label} at {_xy(sighting.xy)} confirmed "
+                        f"({answer.confidence:.2f})",
+                    )
+                    yield Mark("searching")
+                    return (yield from self._stop_at(sighting))
+                self._rejected.append(sighting.xy)
+                rejected += 1
+        self._note(
+            "verify",
+            f"{what}: no {self.category}"
+            + (f" ({rejected} candidates rejected)" if rejected else ""),
+        )
+        yield Mark("searching")
+        return False
+
+    def _check_sighting(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
+        """A candidate confirmed on the move: drive to it and verify it at close range."""
+        self._note(
+            "sighting", f"{sighting.label} at {_xy(sighting.xy)} confirmed on the move: closing in"
+        )
+        yield Send(GoTo(sighting.xy, self.config.stop_radius, "sighting"))
+        outcome = yield Arrive()
+        if isinstance(outcome, Interrupt) or outcome.reached:
+            return (yield from self._look_at(sighting.xy, "sighting"))
+        self._rejected.append(sighting.xy)
+        return False
+
+    def _stop_at(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
+        yield Send(GoTo(sighting.xy, self.config.stop_radius, "target"))
+        yield Arrive()
+        self._note("stop", f"STOP at {_xy(self.pose().xy)}, next to the {sighting.label}")
+        return True
+
+    # ------------------------------------------------------------------ on-the-move checks
+
+    def watch(self, observation: Observation) -> Sequence[Ask]:
+        if self.category is None:
+            return ()
+        for sighting in sightings(observation, self.category, self.config.min_detection_score):
+            if self._near(sighting.xy, self._checked) or self._near(sighting.xy, self._rejected):
+                continue
+            self._checked.append(sighting.xy)
+            return [
+                Ask(lambda s=sighting: self.vlm.verify(self.query, s.view()), "verify", sighting)
+            ]
+        return ()
+
+    def interrupts(self, ask: Ask, answer: Any) -> bool:
+        return self._positive(answer)
+
+    # ------------------------------------------------------------------ helpers
+
+    def _positive(self, answer: Any) -> bool:
+        return bool(
+            answer.ok and answer.is_target and answer.confidence >= self.config.confirm_confidence
+        )
+
+    def _near(self, xy: np.ndarray, places: list[np.ndarray]) -> bool:
+        return any(np.linalg.norm(xy - p) <= self.config.revisit_radius for p in places)
+
+    def _leaf_radius(self, leaf: SSTNode) -> float:
+        cfg = self.config
+        half_diagonal = 0.0
+        if leaf.key is not None:
+            half_diagonal = math.hypot(*leaf.key.box.size[:2]) / 2.0
+        return min(cfg.pillar_radius + half_diagonal, cfg.pillar_radius_max)
+
+    def _room_radius(self) -> float:
+        return self.config.pillar_radius_max
+
+    def _leaf_distance(self, leaf_id: str) -> float:
+        leaf = self.sst.node(leaf_id)
+        region = approach_region(self.grid, leaf.center, self._leaf_radius(leaf))
+        return self.grid.geodesic_distance(self.pose().xy, region)
+
+    def _node_distance(self, node_id: str) -> float:
+        region = approach_region(self.grid, self.sst.node(node_id).center, self._room_radius())
+        return self.grid.geodesic_distance(self.pose().xy, region)
+
+    def _note(self, kind: str, text: str) -> None:
+        self.decisions.append(Decision(self.clock.now(), kind, text))
+        log.debug("%s: %s", kind, text)
+
+    def _note_pruning(self, round_: int, pruned: Pruned) -> None:
+        for parent, kept in pruned.kept.items():
+            offered = self.sst.node(parent).children if parent in self.sst.nodes else kept
+            scored = ", ".join(f"{c} {pruned.scores.get(c, 0.0):.2f}" for c in kept)
+            self._note("prune", f"round {round_}: below {parent}, kept {scored} of {len(offered)}")
+        for fallback in pruned.fallbacks:
+            self._note("fallback", f"scoring failed at {fallback}")
+
+    def _note_choice(self, choice: Choice, pruned: Pruned) -> None:
+        text = self.sst.describe(choice.leaf)
+        self._note(
+            "go",
+            f"next: {choice.leaf} ({text[:80]}), chosen at the {choice.level} level "
+            f"({choice.node}, utility {choice.utility:.3f})",
+        )
+
+
+def _rotate(vector: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1]])
+
+
+def _xy(xy: np.ndarray) -> str:
+    return f"({xy[0]:.2f}, {xy[1]:.2f})"
