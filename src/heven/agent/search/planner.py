@@ -259,7 +259,7 @@ class SearchPlanner:
 
     def _note_pruning(self, round_: int, pruned: Pruned) -> None:
         for parent, kept in pruned.kept.items():
-            offered = self.sst.node(parent).children if parent in self.sst.nodes else kept
+            offered = pruned.sst.node(parent).children
             scored = ", ".join(f"{c} {pruned.scores.get(c, 0.0):.2f}" for c in kept)
             self._note("prune", f"round {round_}: below {parent}, kept {scored} of {len(offered)}")
         for fallback in pruned.fallbacks:
