@@ -12,8 +12,8 @@
                       + (1 - alpha) * (1 - cos(f_i, f_j)),
 
    alpha = 0.3 (paper). d_geo is the geodesic distance on the agent's `FloorGrid` between the
-   pillars' approach regions (free cells within `approach_radius` of the key entity's
-   footprint), normalised by geo_scale = 3 m (the span of one functional area: a bed and its
+   pillars' approach regions (free cells of their room within `approach_radius` of the key
+   entity's footprint: a region does not reach through a wall), normalised by geo_scale = 3 m (the span of one functional area: a bed and its
    night stands, a sofa and its coffee table); an unreachable pair counts as geo_cap. f is
    the key entity's embedding: areas group furniture by function, and the small objects on
    it, which move, do not pull a pillar from one area to another. The dendrogram is cut at
@@ -180,7 +180,7 @@ class SSTBuilder:
 
     def add_areas(self, sst: SST, parent: str, room_id: int, pillars: list[SSTNode]) -> None:
         """Cluster a room's pillars into captioned areas "area:<room>.<k>" under `parent`."""
-        labels = self.cluster(pillars)
+        labels = self.cluster(pillars, room_id)
         groups: dict[int, list[SSTNode]] = {}
         for label, pillar in zip(labels, pillars, strict=True):
             groups.setdefault(int(label), []).append(pillar)
@@ -196,12 +196,13 @@ class SSTBuilder:
     def caption_room(self, sst: SST, room_id: str) -> None:
         sst.node(room_id).caption = self.caption([a.caption for a in sst.children(room_id)])
 
-    def cluster(self, pillars: Sequence[SSTNode]) -> np.ndarray:
-        """Area label (1..) of each pillar, (N,) int (module docstring, step 3)."""
+    def cluster(self, pillars: Sequence[SSTNode], room_id: int = 0) -> np.ndarray:
+        """Area label (1..) of each pillar of room `room_id`, (N,) int (module docstring,
+        step 3)."""
         if len(pillars) < 2:
             return np.ones(len(pillars), int)
         cfg = self.config
-        geo = np.minimum(self.pillar_geodesics(pillars) / cfg.geo_scale, cfg.geo_cap)
+        geo = np.minimum(self.pillar_geodesics(pillars, room_id) / cfg.geo_scale, cfg.geo_cap)
         features = np.array([p.key.embedding for p in pillars], float)  # type: ignore[union-attr]
         semantic = 1.0 - np.clip(features @ features.T, -1.0, 1.0)
         d_link = cfg.alpha * geo + (1.0 - cfg.alpha) * semantic
@@ -210,8 +211,9 @@ class SSTBuilder:
         tree = linkage(squareform(d_link, checks=False), method="average")
         return fcluster(tree, t=cfg.cut, criterion="distance")
 
-    def approach_region(self, pillar: SSTNode) -> np.ndarray:
-        """Free cells within `approach_radius` of the key entity's footprint, (H, W) bool."""
+    def approach_region(self, pillar: SSTNode, room_id: int = 0) -> np.ndarray:
+        """Free cells within `approach_radius` of the key entity's footprint, (H, W) bool;
+        only those of room `room_id` when there is a room map and some of them are."""
         grid, box = self.grid, pillar.key.box  # type: ignore[union-attr]
         reach = math.hypot(*box.size[:2]) / 2.0 + self.config.approach_radius
         lo = grid.to_cell(np.array(box.center[:2]) - reach)
@@ -225,13 +227,17 @@ class SSTBuilder:
         local = box.to_local_xy(centres)
         excess = np.maximum(np.abs(local) - np.array(box.size[:2]) / 2.0, 0.0)
         near = np.hypot(excess[:, 0], excess[:, 1]) <= self.config.approach_radius
-        region[r0:r1, c0:c1] = near.reshape(rows.shape)
+        in_room = np.ones(len(centres), bool)
+        if self.rooms is not None and room_id:
+            in_room = np.array([self.rooms.room_at(c) == room_id for c in centres])
+            in_room = in_room if (in_room & near).any() else np.ones(len(centres), bool)
+        region[r0:r1, c0:c1] = (near & in_room).reshape(rows.shape)
         return region & grid.free
 
-    def pillar_geodesics(self, pillars: Sequence[SSTNode]) -> np.ndarray:
-        """Geodesic distances (N, N), metres, between the pillars' approach regions (inf when
-        unreachable or when a pillar has no free cell near it)."""
-        regions = [self.approach_region(p) for p in pillars]
+    def pillar_geodesics(self, pillars: Sequence[SSTNode], room_id: int = 0) -> np.ndarray:
+        """Geodesic distances (N, N), metres, between the pillars' approach regions in room
+        `room_id` (inf when unreachable or when a pillar has no free cell near it)."""
+        regions = [self.approach_region(p, room_id) for p in pillars]
         n = len(pillars)
         distances = np.full((n, n), np.inf)
         np.fill_diagonal(distances, 0.0)
