@@ -4,10 +4,10 @@ import math
 import random
 
 import pytest
+from tests.agent.sst.conftest import CAPTION_USAGE, EchoVLM, bedroom_and_office, entity
 
 from heven.agent.sst.build import SSTBuilder, SSTConfig, build_sst, make_pillar
 from heven.core import InputError
-from tests.agent.sst.conftest import CAPTION_USAGE, EchoVLM, bedroom_and_office, entity
 
 
 def children_ids(sst, node_id):

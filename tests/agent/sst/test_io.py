@@ -5,12 +5,12 @@ import os
 
 import numpy as np
 import pytest
+from tests.agent.sst.conftest import EchoVLM, bedroom_and_office
 
 from heven.agent.sst import io as sst_io
 from heven.agent.sst.build import SSTConfig, build_sst
 from heven.agent.sst.model import SST
 from heven.core import InputError
-from tests.agent.sst.conftest import EchoVLM, bedroom_and_office
 
 
 @pytest.fixture(params=[0, 3])
@@ -31,7 +31,9 @@ def assert_same(a: SST, b: SST) -> None:
         )
         np.testing.assert_allclose(x.center, y.center)
         for e, f in zip(
-            ([x.key] if x.key else []) + x.members, ([y.key] if y.key else []) + y.members
+            ([x.key] if x.key else []) + x.members,
+            ([y.key] if y.key else []) + y.members,
+            strict=True,
         ):
             assert (e.id, e.label, e.attributes, e.box, e.n_views) == (
                 f.id,
@@ -98,10 +100,10 @@ def test_corrupted_foreign_and_future_files_give_one_line_errors(sst, tmp_path):
     sst.save(path)
     truncated = tmp_path / "truncated.sst"
     truncated.write_bytes(path.read_bytes()[:200])
-    with pytest.raises(InputError, match="truncated.sst: not a readable SST file") as err:
+    with pytest.raises(InputError, match=r"truncated\.sst: not a readable SST file") as err:
         SST.load(truncated)
     assert "\n" not in str(err.value)
-    with pytest.raises(InputError, match="missing.sst: not a readable SST file"):
+    with pytest.raises(InputError, match=r"missing\.sst: not a readable SST file"):
         SST.load(tmp_path / "missing.sst")
     future = tmp_path / "future.sst"
     future.write_bytes(path.read_bytes())
@@ -116,5 +118,5 @@ def test_corrupted_foreign_and_future_files_give_one_line_errors(sst, tmp_path):
     broken = tmp_path / "broken.sst"
     broken.write_bytes(path.read_bytes())
     _rewrite_document(broken, lambda d: d["nodes"][0].pop("children"))
-    with pytest.raises(InputError, match="broken.sst: malformed SST: KeyError"):
+    with pytest.raises(InputError, match=r"broken\.sst: malformed SST: KeyError"):
         SST.load(broken)

@@ -3,11 +3,11 @@
 import math
 
 import pytest
+from tests.agent.sst.conftest import EchoVLM, bedroom_and_office
 
 from heven.agent.sst.build import build_sst
 from heven.agent.sst.render import render_png, render_text
 from heven.core import InputError
-from tests.agent.sst.conftest import EchoVLM, bedroom_and_office
 
 
 @pytest.fixture

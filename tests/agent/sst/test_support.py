@@ -1,9 +1,9 @@
 """Support relations and pillars on hand-made objects (expectations worked out by hand)."""
 
 import pytest
+from tests.agent.sst.conftest import bedroom_and_office, entity
 
 from heven.agent.sst.support import SupportConfig, group_pillars, support_parents, supports
-from tests.agent.sst.conftest import bedroom_and_office, entity
 
 CONFIG = SupportConfig()
 
@@ -15,7 +15,10 @@ def ids(entities, indices):
 def test_hand_computed_support_relations_and_pillars():
     objects = bedroom_and_office()
     parents = support_parents(objects, CONFIG)
-    by_id = {o.id: (objects[p].id if p is not None else None) for o, p in zip(objects, parents)}
+    by_id = {
+        o.id: (objects[p].id if p is not None else None)
+        for o, p in zip(objects, parents, strict=True)
+    }
     assert by_id == {
         "object:1": None,
         "object:2": "object:1",  # book on the bed

@@ -13,11 +13,11 @@
 
    alpha = 0.3 (paper). d_geo is the geodesic distance on the agent's `FloorGrid` between the
    pillars' approach regions (free cells of their room within `approach_radius` of the key
-   entity's footprint: a region does not reach through a wall), normalised by geo_scale = 3 m (the span of one functional area: a bed and its
-   night stands, a sofa and its coffee table); an unreachable pair counts as geo_cap. f is
-   the key entity's embedding: areas group furniture by function, and the small objects on
-   it, which move, do not pull a pillar from one area to another. The dendrogram is cut at
-   d_link = `cut` (criterion "distance").
+   entity's footprint: a region does not reach through a wall), normalised by geo_scale = 3 m
+   (the span of one functional area: a bed and its night stands, a sofa and its coffee
+   table); an unreachable pair counts as geo_cap. f is the key entity's embedding: areas
+   group furniture by function, and the small objects on it, which move, do not pull a pillar
+   from one area to another. The dendrogram is cut at d_link = `cut` (criterion "distance").
 4. Captions bottom-up through the VLM: each area from its pillars' descriptions
    (`SST.describe`), each room from its areas' captions; their usage is summed in `SST.usage`.
    A failed caption falls back to the children's texts joined by "; " (logged).

@@ -48,9 +48,9 @@ def render_text(sst: SST, width: int = 100) -> str:
 
 
 def render_png(sst: SST, grid: FloorGrid, path: str | os.PathLike, dpi: int = 120) -> None:
-    """A top-down figure written atomically to `path`: the grid's free space in white (the rest grey), each
-    pillar's key footprint (members as dots) coloured by its area, room and area ids at their
-    centres, reachability edges as dashed lines labelled with their length."""
+    """A top-down figure written atomically to `path`: the grid's free space in white (the
+    rest grey), each pillar's key footprint (members as dots) coloured by its area, room and
+    area ids at their centres, reachability edges as dashed lines labelled with their length."""
     import matplotlib
 
     matplotlib.use("Agg")
