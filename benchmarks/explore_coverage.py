@@ -1,6 +1,6 @@
 """Frontier exploration on generated multi-room homes: coverage, steps and wall time per home.
 
-For each home (scene i of the multi-room suite from `--seed`, in its memory-construction view)
+For each home (scene i of the `--suite` from `--seed`, in its memory-construction view)
 the simulated robot starts at a seeded free pose and runs `heven.agent.mapping.explore` with
 the default `ExploreConfig` (and `--budget` steps). Coverage is the fraction of the
 ground-truth free space (`NavGrid.free`, robot radius 0.25 m) that the agent's map knows.
@@ -10,7 +10,7 @@ best-matching agent room (both area-weighted).
 Targets (issue 3): coverage >= 0.95 within the budget, well under a minute of wall time a home.
 
 Usage: .venv/bin/python benchmarks/explore_coverage.py [--homes 10] [--seed 0] [--budget 2000]
-       [--json]
+       [--suite multi-room|single-room] [--json]
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 import shapely
 
 from heven.agent.mapping.explore import ExploreConfig, explore
-from heven.world.generation import generate_scene
+from heven.world.generation import SUITES, generate_scene
 from heven.world.navigation import NavGrid
 from heven.world.robot import SimRobot, sample_free_pose
 
@@ -50,9 +50,9 @@ def room_scores(result, scene) -> tuple[float, float]:
     return float(purity), float(completeness)
 
 
-def explore_home(index: int, seed: int, budget: float) -> dict:
-    """Explore home `index` of the suite from `seed`; its figures as a dict."""
-    scene = generate_scene("multi-room", seed, index=index).memory_construction_view()
+def explore_home(index: int, seed: int, budget: float, suite: str = "multi-room") -> dict:
+    """Explore home `index` of `suite` from `seed`; its figures as a dict."""
+    scene = generate_scene(suite, seed, index=index).memory_construction_view()
     truth = NavGrid.from_scene(scene)
     robot = SimRobot(scene)
     robot.teleport(sample_free_pose(robot, np.random.default_rng([seed, index])))
@@ -84,12 +84,13 @@ def main() -> None:
     parser.add_argument("--homes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--budget", type=float, default=ExploreConfig().step_budget)
+    parser.add_argument("--suite", choices=SUITES, default="multi-room")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     rows = []
     started = time.perf_counter()
     for index in range(args.homes):
-        row = explore_home(index, args.seed, args.budget)
+        row = explore_home(index, args.seed, args.budget, args.suite)
         rows.append(row)
         if not args.json:
             print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
