@@ -20,6 +20,7 @@ from scipy import ndimage
 
 from heven.core import InputError
 from heven.core.grid import FloorGrid, Rasteriser, path_length
+from heven.world.mjcf import RobotBodyConfig
 from heven.world.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -31,8 +32,9 @@ class NavGridConfig:
 
     robot_radius: m, obstacles are inflated by it (the robot's footprint is a disc).
     resolution: m, side of a square cell.
-    robot_height: m, furniture whose box bottom is at or above it (a wall cabinet, a TV on the
-        wall) passes over the robot and is not an obstacle.
+    robot_height: m, furniture whose box bottom is at or above it passes over the robot and is
+        not an obstacle; the simulated robot's body top (mjcf.RobotBodyConfig), so that ground
+        truth and the MuJoCo robot agree on what blocks it.
     door_depth: m, each door opening is made floor over this depth across its wall, so that
         rooms whose floor polygons stop at the wall's faces still connect through it.
     snap_distance: m, a query point that lies in an inflated (non-free) cell is moved to the
@@ -42,7 +44,7 @@ class NavGridConfig:
 
     robot_radius: float = 0.25
     resolution: float = 0.05
-    robot_height: float = 0.6
+    robot_height: float = RobotBodyConfig().top
     door_depth: float = 0.4
     snap_distance: float = 0.3
     cache_size: int = 32
