@@ -2,7 +2,7 @@
 
 The grid: 8 m x 4 m at 0.1 m, a wall at x = 4 m with a 1 m door at y 1.5-2.5 m; room 1 west
 (x < 4), room 2 east. Embeddings are 8-d unit vectors: "sleep" things near e0, "work" things
-near e1, small objects near e2, so clustering by meaning is known by construction.
+near e1, small objects near e2 (the mug apart), so clustering by meaning is known by construction.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def unit(*weights: float) -> np.ndarray:
     return (vector / np.linalg.norm(vector)).astype(np.float32)
 
 
-SLEEP, WORK, SMALL = unit(1, 0.1), unit(0.1, 1), unit(0, 0, 1)
+SLEEP, WORK, SMALL, MUG = unit(1, 0.1), unit(0.1, 1), unit(0, 0, 1), unit(0, 0, 0.3, 0, 0, 1)
 
 
 def entity(
@@ -97,7 +97,7 @@ def bedroom_and_office() -> list[Entity]:
         entity(6, "desk", (1.0, 3.5, 0.375), (1.2, 0.6, 0.75), WORK),
         entity(7, "bag", (0.9, 3.5, 0.85), (0.3, 0.2, 0.2)),
         entity(8, "shelving_unit", (3.7, 3.6, 0.9), (0.8, 0.35, 1.8), WORK),
-        entity(9, "mug", (3.7, 3.6, 0.95), (0.08, 0.08, 0.1), attributes={"color": "red"}),
+        entity(9, "mug", (3.7, 3.6, 0.95), (0.08, 0.08, 0.1), MUG, {"color": "red"}),
         entity(10, "sofa", (6.0, 3.4, 0.4), (2.0, 0.8, 0.8), SLEEP),
         entity(11, "backpack", (7.2, 3.4, 0.15), (0.3, 0.2, 0.3)),
         entity(12, "shoe", (6.0, 1.0, 0.05), (0.25, 0.1, 0.1)),

@@ -17,7 +17,10 @@
    (the span of one functional area: a bed and its night stands, a sofa and its coffee
    table); an unreachable pair counts as geo_cap. f is the key entity's embedding: areas
    group furniture by function, and the small objects on it, which move, do not pull a pillar
-   from one area to another. The dendrogram is cut at d_link = `cut` (criterion "distance").
+   from one area to another. The dendrogram is cut at d_link = `cut` = 0.55 (criterion
+   "distance"; on homes 4 and 7 of the multi-room suite, seed 0, cuts of 0.5 / 0.55 / 0.6 /
+   0.7 gave 26 / 18 / 17 / 12 areas for 41 pillars: 0.5 leaves most pillars alone, 0.7 merges
+   whole rooms).
 4. Captions bottom-up through the VLM: each area from its pillars' descriptions
    (`SST.describe`), each room from its areas' captions; their usage is summed in `SST.usage`.
    A failed caption falls back to the children's texts joined by "; " (logged).
@@ -67,7 +70,7 @@ class SSTConfig:
     alpha: float = 0.3
     geo_scale: float = 3.0
     geo_cap: float = 3.0
-    cut: float = 0.5
+    cut: float = 0.55
     approach_radius: float = 0.6
 
     def __post_init__(self) -> None:
