@@ -94,3 +94,19 @@ def test_vlm_score_json_shape_and_empty_query(capsys, tmp_path):
     assert result["usage"]["input_tokens"] > 0
     code, _, err = run(capsys, "vlm", "score", "--query", " ", "--candidates", str(candidates))
     assert code == 2 and "query" in err
+
+
+@pytest.mark.slow
+def test_explore_then_eval_perception(capsys, tmp_path):
+    run(capsys, "scenes", "generate", "--suite", "single-room", "--out", str(tmp_path))
+    scene = next(tmp_path.glob("*.json"))
+    out = tmp_path / "explored"
+    code, text, _ = run(capsys, "explore", str(scene), "--out", str(out), "--json")
+    summary = json.loads(text)
+    assert code == 0 and summary["stop_reason"] == "explored"
+    assert summary["coverage"] >= 0.95 and summary["rooms"] == 1 and summary["objects"] > 0
+    assert (out / "exploration.png").exists() and (out / "objects.json").exists()
+    code, text, _ = run(capsys, "eval", "perception", str(out), "--scene", str(scene), "--json")
+    report = json.loads(text)
+    assert code == 0 and report["free_space"]["coverage"] == pytest.approx(summary["coverage"])
+    assert report["furniture"]["recall"] >= 0.9

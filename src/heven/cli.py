@@ -143,6 +143,39 @@ def _episodes_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- explore and evaluate -----------------------------------------------------------------
+
+
+def _explore(args: argparse.Namespace) -> int:
+    from heven.bench.explore_commands import explore_command
+
+    r = explore_command(args.scene, args.out, args.seed)
+    text = (
+        f"explored {r['scene']}: coverage {r['coverage']:.3f} of the free space, "
+        f"{r['steps']:.0f} steps, {r['objects']} objects, {r['rooms']} rooms, "
+        f"{r['seconds']:.1f} s ({r['stop_reason']}); wrote {r['out']}"
+    )
+    _emit(args, r, text)
+    return 0
+
+
+def _eval_perception(args: argparse.Namespace) -> int:
+    from heven.bench.explore_commands import eval_perception_command
+
+    r = eval_perception_command(args.explore_dir, args.scene)
+    furniture, objects = r["furniture"], r["objects"]
+    lines = [
+        f"furniture: recall {furniture['recall']:.3f}, precision {furniture['precision']:.3f}",
+        f"objects:   recall {objects['recall']:.3f}, precision {objects['precision']:.3f}",
+    ]
+    if "rooms" in r:
+        lines.append(f"rooms:     purity {r['rooms']['purity']:.3f}")
+    if "free_space" in r:
+        lines.append(f"coverage:  {r['free_space']['coverage']:.3f}")
+    _emit(args, r, "\n".join(lines))
+    return 0
+
+
 # --- vlm ---------------------------------------------------------------------------------
 
 
@@ -245,6 +278,17 @@ def build_parser() -> argparse.ArgumentParser:
     epgen.add_argument("--per-scene", type=_positive_int, default=10)
     epgen.add_argument("--seed", type=_non_negative_int, default=0)
     epgen.add_argument("--out", required=True, type=Path)
+
+    explore = _add(commands, "explore", _explore, "explore a home and map it (memory building)")
+    explore.add_argument("scene", type=Path)
+    explore.add_argument("--out", required=True, type=Path, help="exploration folder to write")
+    explore.add_argument("--seed", type=_non_negative_int, default=0)
+
+    evaluate = commands.add_parser("eval", help="compare the agent's maps with ground truth")
+    eval_cmds = evaluate.add_subparsers(dest="eval_command", required=True, metavar="WHAT")
+    perception = _add(eval_cmds, "perception", _eval_perception, "object map, rooms, coverage")
+    perception.add_argument("explore_dir", type=Path, help="folder written by heven explore")
+    perception.add_argument("--scene", required=True, type=Path, help="the scene it explored")
 
     vlm = commands.add_parser("vlm", help="ask the VLM directly: score, verify, caption")
     vlm_cmds = vlm.add_subparsers(dest="vlm_command", required=True, metavar="ACTION")
