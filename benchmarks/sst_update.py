@@ -37,7 +37,7 @@ from heven.agent.sst.build import SSTBuilder, SSTConfig, build_sst, entities_of
 from heven.agent.sst.update import SSTUpdater
 from heven.bench.explore_run import explore_scene
 from heven.bench.sst_eval import match_entities
-from heven.core import Pose2D
+from heven.core import InputError, Pose2D
 from heven.core.io import write_json_atomic
 from heven.vlm import make_vlm
 from heven.world.detector import DetectorConfig, SimulatedDetector
@@ -84,16 +84,22 @@ def _moved_scene(scene: Scene, object_id: str, furniture_id: str) -> Scene:
     return scene.model_copy(update={"objects": objects})
 
 
-def _viewpoint(scene: Scene, furniture_id: str) -> Pose2D:
-    """A free pose 1.0-1.6 m from the furniture's centre, facing it."""
+def _place_facing(robot: SimRobot, scene: Scene, furniture_id: str) -> None:
+    """Teleport the robot to a collision-free pose 1.0-1.6 m from the furniture's centre,
+    facing it."""
     nav = NavGrid.from_scene(scene)
     centre = np.array(scene.furniture_by_id()[furniture_id].box.center[:2])
     for radius in (1.0, 1.3, 1.6):
         for angle in np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False):
             xy = centre + radius * np.array([math.cos(angle), math.sin(angle)])
-            if nav.is_free(xy):
-                return Pose2D(xy[0], xy[1], math.atan2(*(centre - xy)[::-1]))
-    raise RuntimeError(f"no free viewpoint near {furniture_id}")
+            if not nav.is_free(xy):
+                continue
+            try:
+                robot.teleport(Pose2D(xy[0], xy[1], math.atan2(*(centre - xy)[::-1])))
+            except InputError:
+                continue
+            return
+    raise InputError(f"no free viewpoint near {furniture_id}")
 
 
 def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
@@ -108,7 +114,7 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     changed = _moved_scene(scene, object_id, furniture_id)
     detector = SimulatedDetector(changed, DetectorConfig(seed=home_seed + 1))
     robot = SimRobot(changed, detector=detector)
-    robot.teleport(_viewpoint(changed, furniture_id))
+    _place_facing(robot, changed, furniture_id)
     with robot:
         observations = [robot.observe() for _ in range(frames)]
 

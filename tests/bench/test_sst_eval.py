@@ -1,0 +1,106 @@
+"""SST evaluation against a scene's support fields and rooms, and the `heven sst` commands."""
+
+import numpy as np
+import pytest
+
+from heven.agent.mapping.rooms import segment_rooms
+from heven.agent.sst.build import build_sst
+from heven.agent.sst.model import Entity
+from heven.bench.sst_commands import build_command, show_command, stats_command
+from heven.bench.sst_eval import build_scene_sst, evaluate_sst
+from heven.core import InputError
+from heven.vlm import make_vlm
+from heven.world.generation import generate_scene
+from heven.world.navigation import NavGrid
+
+
+class JoinVLM:
+    def caption(self, children):
+        from heven.core import Caption
+
+        return Caption("; ".join(children))
+
+
+def perfect_entities(scene, relabel=None):
+    """One entity per scene element, with its true box and category (perfect perception);
+    `relabel` maps element ids to wrong labels."""
+    relabel = relabel or {}
+    elements = [*scene.furniture, *scene.objects]
+    return [
+        Entity(
+            id=f"object:{n}",
+            label=relabel.get(e.id, e.category),
+            attributes=dict(getattr(e, "attributes", {})),
+            box=e.box.to_box(),
+            embedding=np.eye(4, dtype=np.float32)[n % 4],
+            confidence=1.0,
+            n_views=3,
+        )
+        for n, e in enumerate(elements, start=1)
+    ]
+
+
+def agent_maps(scene):
+    """A floor grid and rooms as the agent's map gives them: rooms segmented on the floor plan
+    (furniture left out, walls thin)."""
+    plan = NavGrid.from_scene(scene.model_copy(update={"furniture": []}), robot_radius=0.1)
+    return NavGrid.from_scene(scene), segment_rooms(plan.free, plan.origin, plan.resolution)
+
+
+def test_perfect_perception_recovers_every_support_relation(two_rooms):
+    grid, rooms = agent_maps(two_rooms)
+    sst = build_sst(perfect_entities(two_rooms), grid, rooms, JoinVLM())
+    result = evaluate_sst(two_rooms, sst)
+    support = result["support"]
+    assert (support["relations_truth"], support["relations_predicted"]) == (3, 3)
+    assert support["precision"] == support["recall"] == support["recall_all"] == 1.0
+    assert result["pillar_purity"] == 1.0 and result["pillar_members_judged"] == 3
+    assert result["room_accuracy"] == result["area_accuracy"] == 1.0
+    assert result["levels"] == 3 and result["keyless_pillars"] == 0
+
+
+def test_a_mislabelled_supporter_costs_precision_and_recall(two_rooms):
+    grid, rooms = agent_maps(two_rooms)
+    entities = perfect_entities(two_rooms, relabel={"table": "desk"})
+    result = evaluate_sst(two_rooms, build_sst(entities, grid, rooms, JoinVLM()))
+    support = result["support"]
+    # the wallet and the cup are on an entity that matched nothing: wrong; the shelf's right
+    assert support["precision"] == pytest.approx(1 / 3)
+    assert support["relations_detected"] == 1 and support["recall"] == 1.0  # table unmatched
+    assert support["recall_all"] == pytest.approx(1 / 3)
+
+
+def test_sst_commands_stats_show_and_bad_input(two_rooms, tmp_path):
+    grid, rooms = agent_maps(two_rooms)
+    path = tmp_path / "two.sst"
+    build_sst(perfect_entities(two_rooms), grid, rooms, JoinVLM()).save(path)
+    stats = stats_command(path)
+    assert {k: stats[k] for k in ("rooms", "areas", "pillars", "members", "depth")} == {
+        "rooms": 2,
+        "areas": 2,
+        "pillars": 2,
+        "members": 3,
+        "depth": 3,
+    }
+    assert stats["size_mb"] == pytest.approx(stats["file_mb"])
+    text = show_command(path)["text"]
+    assert "pillar:1 (2.0, 1.5) dining table: brown leather wallet with a zip, cup" in text
+    with pytest.raises(InputError, match="exactly one of"):
+        build_command(tmp_path / "x.sst")
+    with pytest.raises(InputError, match="needs the exploration folder"):
+        show_command(path, png=tmp_path / "x.png")
+
+
+@pytest.mark.slow
+def test_sst_of_a_generated_home_end_to_end(tmp_path):
+    scene = generate_scene("multi-room", 0, index=0)
+    sst, result = build_scene_sst(scene, 0, make_vlm("offline"))
+    scores = evaluate_sst(scene.memory_construction_view(), sst)
+    assert scores["levels"] == 3 and scores["keyless_pillars"] == 0
+    assert scores["support"]["precision"] >= 0.9 and scores["support"]["recall"] >= 0.9
+    assert scores["room_accuracy"] >= 0.9
+    assert len(sst.children("root")) == len(result.rooms.rooms)
+    assert sst.stats()["size_mb"] < 1.0
+    path = tmp_path / "home.sst"
+    sst.save(path)
+    assert stats_command(path)["pillars"] == len(sst.of_kind("pillar"))
