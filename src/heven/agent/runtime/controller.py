@@ -141,14 +141,24 @@ class ReactiveController:
         assert isinstance(self.current, GoTo)
         goal = approach_region(self.grid, self.current.xy, self.current.radius)
         try:
-            path = self.grid.shortest_path(pose.xy, goal)
-        except (InputError, ValueError) as error:
+            path = self._path_from(pose.xy, goal)
+        except InputError as error:
             log.info("no path to %s: %s", self.current.label or self.current.xy, error)
             self.status = ControlStatus.UNREACHABLE
             return
         self.plans += 1
         self.follower.set_path(path)
         self.status = ControlStatus.MOVING
+
+    def _path_from(self, xy: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """A shortest path (N, 2) from `xy` into `goal`; from a point off the free space (the
+        robot pressed against furniture, beyond the grid's snap distance) it leads first to
+        the nearest free cell. InputError if there is none."""
+        try:
+            return self.grid.shortest_path(xy, goal)
+        except InputError:
+            nearest = self.grid.nearest_free(xy)
+            return np.vstack([xy, self.grid.shortest_path(nearest, goal)])
 
     def _avoid(self, pose: Pose2D) -> None:
         """Mark the obstacle that blocked the robot and re-plan, or give up."""

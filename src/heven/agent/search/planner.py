@@ -246,12 +246,21 @@ class SearchPlanner:
 
     def _leaf_distance(self, leaf_id: str) -> float:
         leaf = self.sst.node(leaf_id)
-        region = approach_region(self.grid, leaf.center, self._leaf_radius(leaf))
-        return self.grid.geodesic_distance(self.pose().xy, region)
+        return self._geodesic(approach_region(self.grid, leaf.center, self._leaf_radius(leaf)))
 
     def _node_distance(self, node_id: str) -> float:
-        region = approach_region(self.grid, self.sst.node(node_id).center, self._room_radius())
-        return self.grid.geodesic_distance(self.pose().xy, region)
+        center = self.sst.node(node_id).center
+        return self._geodesic(approach_region(self.grid, center, self._room_radius()))
+
+    def _geodesic(self, region: np.ndarray) -> float:
+        """m from the robot to a region of the grid; from off the free space (pressed against
+        furniture) via the nearest free cell, as the controller drives."""
+        here = self.pose().xy
+        distance = self.grid.geodesic_distance(here, region)
+        if math.isfinite(distance):
+            return distance
+        nearest = self.grid.nearest_free(here)
+        return float(np.linalg.norm(nearest - here)) + self.grid.geodesic_distance(nearest, region)
 
     def _note(self, kind: str, text: str) -> None:
         self.decisions.append(Decision(self.clock.now(), kind, text))

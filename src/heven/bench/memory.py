@@ -1,0 +1,61 @@
+"""Each scene's memory, built once and cached: the exploration (the agent's occupancy map,
+rooms and object map) and one SST per depth, in `<cache>/<scene id>/`.
+
+Memory construction explores the scene with its targets and their same-category distractors
+removed (`Scene.memory_construction_view`), deterministically from the seed; the SST captions
+come from the VLM given. Files: the exploration folder of `bench.explore_run`, and
+`sst-L<depth>.json` (`SST.save`).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from heven.agent.mapping.explore import ExploreConfig
+from heven.agent.sst import SST, SSTConfig, build_sst
+from heven.bench.explore_run import explore_scene, load_exploration, save_exploration
+from heven.core import VLM
+from heven.core.grid import FloorGrid
+from heven.world.scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class SceneMemory:
+    """What the agent remembers of a scene: its floor grid (planning) and SSTs by depth."""
+
+    grid: FloorGrid
+    ssts: dict[int, SST]
+
+
+def scene_memory(
+    scene: Scene,
+    cache: str | os.PathLike,
+    seed: int,
+    vlm: VLM,
+    depths: tuple[int, ...] = (3,),
+    explore_config: ExploreConfig | None = None,
+) -> SceneMemory:
+    """The scene's memory from `cache`, built (and cached) where missing."""
+    folder = Path(cache) / scene.id
+    explore_config = explore_config or ExploreConfig()
+    if not (folder / "exploration.json").exists():
+        log.info("scene %s: exploring to build its memory", scene.id)
+        result, object_map = explore_scene(scene, seed, explore_config)
+        save_exploration(folder, scene.id, seed, result, object_map, explore_config)
+    loaded = load_exploration(folder)
+    ssts = {}
+    for depth in sorted(set(depths)):
+        path = folder / f"sst-L{depth}.json"
+        if path.exists():
+            ssts[depth] = SST.load(path)
+            continue
+        log.info("scene %s: building its L%d SST", scene.id, depth)
+        sst = build_sst(loaded.object_map, loaded.grid, loaded.rooms, vlm, SSTConfig(depth=depth))
+        sst.save(path)
+        ssts[depth] = sst
+    return SceneMemory(loaded.grid, ssts)

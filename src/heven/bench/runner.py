@@ -1,0 +1,152 @@
+"""One benchmark episode: wire the simulated robot and detector, the agent and the VLM, run,
+and score against ground truth.
+
+Ground truth enters only through `score_episode` (and the oracle, which is defined by knowing
+the target). The agent sees the start pose, its own memory (SST and floor grid from memory
+construction), the query, and the observations of the simulated robot.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from heven.agent.runtime import RuntimeConfig, run_virtual
+from heven.agent.search import SearchPlanner
+from heven.bench.episodes import Episode, target_and_distractors
+from heven.bench.memory import SceneMemory
+from heven.bench.methods import Method
+from heven.bench.metrics import MetricsConfig, SearchTime, score_episode
+from heven.bench.oracle import Drive, OracleConfig, drive_to_region, planning_grid
+from heven.core import VLM, InputError
+from heven.world.detector import DetectorConfig, SimulatedDetector
+from heven.world.navigation import NavGrid
+from heven.world.robot import SimRobot
+from heven.world.scene import Scene
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """runtime: the agent's runtime (step limit, camera interval, controller). metrics: the
+    success radius and step limit of scoring. oracle: the oracle's drive."""
+
+    runtime: RuntimeConfig = field(default_factory=RuntimeConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    oracle: OracleConfig = field(default_factory=OracleConfig)
+
+
+@dataclass
+class EpisodeRun:
+    """A finished episode: its results row (JSON-ready), its trajectory (T, 3) and, for the
+    search methods, the planner's decisions."""
+
+    row: dict
+    trajectory: np.ndarray
+    decisions: list = field(default_factory=list)
+
+
+def detector_seed(seed: int, episode_id: str) -> int:
+    """The simulated detector's seed for one episode: from the bench seed and the episode id."""
+    return (seed * 1_000_003 + zlib.crc32(episode_id.encode("utf-8"))) % 2**32
+
+
+def run_episode(
+    scene: Scene,
+    episode: Episode,
+    method: Method,
+    memory: SceneMemory | None,
+    vlm: VLM | None,
+    seed: int = 0,
+    config: EpisodeConfig | None = None,
+) -> EpisodeRun:
+    """Run `method` on `episode` in `scene` and score it. `memory` and `vlm` are needed by
+    the search methods, not by the oracle."""
+    cfg = config or EpisodeConfig()
+    target, distractors = target_and_distractors(scene, episode)
+    detector = SimulatedDetector(scene, DetectorConfig(seed=detector_seed(seed, episode.id)))
+    with SimRobot(scene, start=episode.start_pose, detector=detector) as robot:
+        if method.kind == "oracle":
+            drive = _oracle_drive(scene, robot, np.array(target.box.center[:2]), cfg)
+            trajectory, end_reason, reason = drive.trajectory, drive.end_reason, ""
+            times = SearchTime(drive.moving_seconds, drive.moving_seconds)
+            tokens, vlm_seconds, calls, decisions, idle = 0, 0.0, 0, [], 0.0
+        else:
+            if memory is None or vlm is None:
+                raise ValueError(f"method {method.name} needs the scene's memory and a VLM")
+            sst = memory.ssts[method.sst_depth]
+            planner = SearchPlanner(
+                sst,
+                vlm,
+                episode.query,
+                memory.grid,
+                lambda: robot.pose,
+                robot.clock,
+                method.search,
+            )
+            record = run_virtual(robot, planner, memory.grid, cfg.runtime)
+            trajectory, end_reason, reason = record.poses(), record.end_reason, record.reason
+            t = record.times
+            times = SearchTime(record.total_time, t["moving"], t["waiting_vlm"], t["verifying"])
+            tokens, vlm_seconds, calls = record.tokens, record.vlm_seconds, len(record.calls)
+            decisions, idle = [d.to_dict() for d in planner.decisions], record.idle_fraction
+    result = score_episode(
+        NavGrid.from_scene(scene),
+        target,
+        distractors,
+        trajectory,
+        end_reason,
+        episode_id=episode.id,
+        shortest_path=episode.shortest_path,
+        search_time=times,
+        vlm_tokens=tokens,
+        vlm_seconds=vlm_seconds,
+        config=cfg.metrics,
+    )
+    row = {
+        "episode": episode.id,
+        "scene": scene.id,
+        "method": method.name,
+        **result.to_dict(),
+        "reason": reason,
+        "vlm_calls": calls,
+        "idle_fraction": idle,
+    }
+    return EpisodeRun(_rounded(row), trajectory, decisions)
+
+
+def _oracle_drive(
+    scene: Scene, robot: SimRobot, target_xy: np.ndarray, config: EpisodeConfig
+) -> Drive:
+    """The oracle's drive on its margin grid into its goal radius; where that has no path
+    (the start inside the margin, or no floor that close to the target), on the plain
+    navigation grid, then into the whole success radius."""
+    radius, oracle = robot.config.body.radius, config.oracle
+    margin, plain = (
+        planning_grid(scene, radius, oracle),
+        NavGrid.from_scene(scene, robot_radius=radius),
+    )
+    attempts = (
+        (margin, oracle.goal_radius),
+        (plain, oracle.goal_radius),
+        (plain, config.metrics.success_radius),
+    )
+    for grid, goal_radius in attempts:
+        goal = grid.success_region(target_xy, goal_radius)
+        if not goal.any() or not math.isfinite(grid.geodesic_distance(robot.pose.xy, goal)):
+            continue
+        return drive_to_region(robot, grid, goal, oracle)
+    raise InputError(f"scene {scene.id}: the oracle finds no path to the target")
+
+
+def _rounded(value):
+    """Floats rounded to 6 decimals, recursively: stable, compact result lines."""
+    if isinstance(value, float):
+        return round(value, 6)
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_rounded(v) for v in value]
+    return value
