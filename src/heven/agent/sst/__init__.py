@@ -10,7 +10,14 @@ from heven.agent.sst.io import SST_VERSION, load_sst, save_sst
 from heven.agent.sst.model import SST, Entity, NodeKind, SSTNode
 from heven.agent.sst.render import render_png, render_text
 from heven.agent.sst.support import SupportConfig
-from heven.agent.sst.update import Sighting, SSTUpdater, UpdateConfig, UpdateReport, view_state
+from heven.agent.sst.update import (
+    Sighting,
+    SSTUpdater,
+    UpdateConfig,
+    UpdateReport,
+    view_state,
+    view_states,
+)
 
 __all__ = [
     "SST",
@@ -32,4 +39,5 @@ __all__ = [
     "render_text",
     "save_sst",
     "view_state",
+    "view_states",
 ]

@@ -33,7 +33,6 @@ depth 1 pillars and at depth 0 objects are kept current without any restructurin
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -105,21 +104,31 @@ class UpdateReport:
     rebuilt_rooms: list[int] = field(default_factory=list)
 
 
-def view_state(point: np.ndarray, frame: Frame, config: UpdateConfig) -> str:
-    """ "visible", "occluded" or "out_of_view" for a world point (3,) in a frame (module
-    docstring, step 2); a pixel without depth counts as occluded (unknown)."""
+def view_states(points: np.ndarray, frame: Frame, config: UpdateConfig) -> list[str]:
+    """ "visible", "occluded" or "out_of_view" for each world point of (N, 3) in a frame
+    (module docstring, step 2); a pixel without depth counts as occluded (unknown)."""
+    points = np.asarray(points, float).reshape(-1, 3)
     camera_from_world = np.linalg.inv(np.asarray(frame.world_from_camera, float))
-    x, y, z = (camera_from_world @ np.append(np.asarray(point, float), 1.0))[:3]
-    if z <= 1e-3 or z > config.max_range:
-        return "out_of_view"
+    local = points @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
+    x, y, z = local.T
     k = frame.intrinsics
-    u, v = round(k.fx * x / z + k.cx), round(k.fy * y / z + k.cy)
-    if not (0 <= u < k.width and 0 <= v < k.height):
-        return "out_of_view"
-    measured = float(frame.depth[v, u])
-    if not math.isfinite(measured) or measured < z - config.occlusion_margin:
-        return "occluded"
-    return "visible"
+    ahead = (z > 1e-3) & (z <= config.max_range)
+    safe_z = np.where(ahead, z, 1.0)
+    u = np.rint(k.fx * x / safe_z + k.cx).astype(int)
+    v = np.rint(k.fy * y / safe_z + k.cy).astype(int)
+    in_image = ahead & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+    measured = np.full(len(points), np.nan)
+    measured[in_image] = frame.depth[v[in_image], u[in_image]]
+    hidden = ~np.isfinite(measured) | (measured < z - config.occlusion_margin)
+    return [
+        "out_of_view" if not seen else "occluded" if hide else "visible"
+        for seen, hide in zip(in_image, hidden, strict=True)
+    ]
+
+
+def view_state(point: np.ndarray, frame: Frame, config: UpdateConfig) -> str:
+    """`view_states` of one world point (3,)."""
+    return view_states(np.asarray(point)[None], frame, config)[0]
 
 
 def _entity_of(sighting: Sighting, entity_id: str) -> Entity:
@@ -205,14 +214,17 @@ class SSTUpdater:
         for entity_id, sighting in matched.items():
             self._see(entities[entity_id], sighting, leaf_of[entity_id])
             report.seen.append(entity_id)
-        for entity_id, entity in entities.items():
+        states = view_states(
+            np.array([e.box.center for e in entities.values()]).reshape(-1, 3), frame, self.config
+        )
+        for (entity_id, entity), state in zip(entities.items(), states, strict=True):
             leaf = self.sst.node(leaf_of[entity_id])
             furniture = leaf.kind == "pillar" and leaf.key is entity
             if entity_id in matched or (
                 furniture and is_key_sized(entity, self.builder.config.support)
             ):
                 continue
-            if view_state(np.array(entity.box.center), frame, self.config) != "visible":
+            if state != "visible":
                 continue
             entity.confidence *= self.config.decay
             report.decayed.append(entity_id)
@@ -418,6 +430,13 @@ class SSTUpdater:
             if moved > self.config.displacement_threshold or (
                 count_change >= self.config.count_fraction
             ):
+                log.info(
+                    "room %d rebuilt: key entities moved %.2f m, pillars %d -> %d",
+                    room,
+                    moved,
+                    baseline,
+                    len(pillars),
+                )
                 self.rebuild_room(room)
                 rebuilt.append(room)
                 self._displacement[room] = 0.0
