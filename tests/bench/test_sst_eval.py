@@ -1,5 +1,7 @@
 """SST evaluation against a scene's support fields and rooms, and the `heven sst` commands."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from heven.bench.sst_eval import build_scene_sst, evaluate_sst
 from heven.core import InputError
 from heven.vlm import make_vlm
 from heven.world.generation import generate_scene
+from heven.world.importers import import_procthor
 from heven.world.navigation import NavGrid
 
 
@@ -104,3 +107,16 @@ def test_sst_of_a_generated_home_end_to_end(tmp_path):
     path = tmp_path / "home.sst"
     sst.save(path)
     assert stats_command(path)["pillars"] == len(sst.of_kind("pillar"))
+
+
+def test_imported_procthor_house_support_comes_from_the_house_file():
+    house = Path(__file__).parents[1] / "data" / "procthor_house.json"
+    ((scene, _),) = list(import_procthor(house))
+    grid, rooms = agent_maps(scene)
+    result = evaluate_sst(scene, build_sst(perfect_entities(scene), grid, rooms, JoinVLM()))
+    # 15 relations in the house file: on tables, a sofa, a TV stand, a bed; in a shelving unit
+    # and a dresser's drawers; the floor plant has none and gets none
+    support = result["support"]
+    assert support["relations_truth"] == support["relations_predicted"] == 15
+    assert support["precision"] == support["recall"] == 1.0
+    assert result["pillar_purity"] == 1.0
