@@ -143,6 +143,24 @@ def test_small_displacements_accumulate_until_the_threshold(grid, rooms):
     assert [r.rebuilt_rooms for r in rebuilt] == [[], [], [2]]
 
 
+def test_a_partial_view_of_furniture_that_did_not_move_is_no_displacement(grid, rooms):
+    up = updater(grid, rooms)
+    sofa = next(e for e in up.sst.entities() if e.id == "object:10")
+    stored = sofa.box
+    west_half = Box3D((5.5, 3.4, 0.4), (1.0, 0.8, 0.8))  # inside the stored footprint
+    for _ in range(5):
+        report = up.apply(
+            [Sighting("sofa", {}, west_half, sofa.embedding, 0.9)], camera_frame(EYE, np.pi)
+        )
+        assert report.seen == ["object:10"] and report.rebuilt_rooms == []
+    assert sofa.box == stored  # the fused box is kept
+    sticking_out = Box3D((4.9, 3.4, 0.4), (1.0, 0.8, 0.8))  # 0.6 m beyond its west end
+    report = up.apply(
+        [Sighting("sofa", {}, sticking_out, sofa.embedding, 0.9)], camera_frame(EYE, np.pi)
+    )
+    assert report.rebuilt_rooms == [2]
+
+
 def test_flat_list_update_adds_and_removes_objects(grid, rooms):
     up = updater(grid, rooms, depth=0)
     frame = camera_frame(EYE, 0.0)

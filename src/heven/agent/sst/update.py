@@ -6,8 +6,12 @@ from depth, `heven.agent.perception`; features from the embedder), then `apply`:
 1. Match. Each sighting is matched to the nearest entity (key entity or member) of the same
    label, or of feature cosine >= `match_similarity`, whose box, grown by `match_radius`,
    holds the sighting's centre, or whose centre lies within `match_radius` of it. A matched
-   entity regains confidence (c += gain * (1 - c)), counts a view and takes the new box; a
-   key entity that moved adds its displacement to its room's tally.
+   entity regains confidence (c += gain * (1 - c)) and counts a view. A member takes the new
+   box. A key entity's single view is often partial: a view covering at least
+   `whole_fraction` of its stored footprint replaces the box, its centre's shift being the
+   displacement; a smaller one keeps the box, the displacement being how far it sticks out of
+   the stored footprint (0 for a partial view of furniture that did not move). Displacements
+   above `still_tolerance` add to the room's tally.
 2. Decay. A member not matched whose recorded centre is in view — inside the image, in front
    of the camera within `max_range`, and not hidden: the depth measured at its pixel is not
    shorter than its own depth by more than `occlusion_margin` — loses confidence
@@ -56,8 +60,9 @@ class UpdateConfig:
     when seen. remove_below: reliability threshold. max_range: farther entities count as out
     of view. occlusion_margin: depth tolerance of the visibility test. match_radius /
     match_similarity / move_similarity: the matching rules. confirm_views: frames a new object
-    must be seen in before it is added. displacement_threshold / count_fraction: the local
-    reconstruction triggers. recaption: re-caption the areas (and rooms) whose pillars changed.
+    must be seen in before it is added. whole_fraction / still_tolerance: how a key entity's
+    view counts as whole, and the displacement below which it did not move.
+    displacement_threshold / count_fraction: the local reconstruction triggers. recaption: re-caption the areas (and rooms) whose pillars changed.
     """
 
     decay: float = 0.6
@@ -69,6 +74,8 @@ class UpdateConfig:
     match_similarity: float = 0.85
     move_similarity: float = 0.9
     confirm_views: int = 2
+    whole_fraction: float = 0.7
+    still_tolerance: float = 0.1
     displacement_threshold: float = 0.5
     count_fraction: float = 0.25
     recaption: bool = True
@@ -301,13 +308,21 @@ class SSTUpdater:
         entity.confidence += self.config.gain * (1.0 - entity.confidence)
         entity.n_views += 1
         leaf = self.sst.node(leaf_id)
-        if leaf.key is entity:
+        if leaf.key is not entity:
+            entity.box = sighting.box
+            return
+        whole = (
+            sighting.box.footprint_area >= self.config.whole_fraction * entity.box.footprint_area
+        )
+        if whole:
             shift = float(np.linalg.norm(np.subtract(sighting.box.center, entity.box.center)[:2]))
-            room = self._room_number(leaf_id)
-            if room is not None:
-                self._displacement[room] = self._displacement.get(room, 0.0) + shift
+            entity.box = sighting.box
             leaf.center = np.array(sighting.box.center[:2], float)
-        entity.box = sighting.box
+        else:
+            shift = max(entity.box.horizontal_distance_to(c) for c in sighting.box.footprint())
+        room = self._room_number(leaf_id)
+        if room is not None and shift > self.config.still_tolerance:
+            self._displacement[room] = self._displacement.get(room, 0.0) + shift
 
     def _moved(
         self,
