@@ -62,7 +62,8 @@ class UpdateConfig:
     match_similarity / move_similarity: the matching rules. confirm_views: frames a new object
     must be seen in before it is added. whole_fraction / still_tolerance: how a key entity's
     view counts as whole, and the displacement below which it did not move.
-    displacement_threshold / count_fraction: the local reconstruction triggers. recaption: re-caption the areas (and rooms) whose pillars changed.
+    displacement_threshold / count_fraction: the local reconstruction triggers.
+    recaption: re-caption the areas (and rooms) whose pillars changed.
     """
 
     decay: float = 0.6
