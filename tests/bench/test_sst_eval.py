@@ -7,14 +7,14 @@ import pytest
 
 from heven.agent.mapping.rooms import segment_rooms
 from heven.agent.sst.build import build_sst
-from heven.agent.sst.model import Entity
-from heven.bench.sst_commands import build_command, show_command, stats_command
-from heven.bench.sst_eval import build_scene_sst, evaluate_sst
+from heven.agent.sst.model import SST, Entity
+from heven.bench.sst_commands import build_command, explore_command, show_command, stats_command
+from heven.bench.sst_eval import evaluate_sst
 from heven.core import InputError
-from heven.vlm import make_vlm
 from heven.world.generation import generate_scene
 from heven.world.importers import import_procthor
 from heven.world.navigation import NavGrid
+from heven.world.scene import save_scene
 
 
 class JoinVLM:
@@ -97,16 +97,19 @@ def test_sst_commands_stats_show_and_bad_input(two_rooms, tmp_path):
 @pytest.mark.slow
 def test_sst_of_a_generated_home_end_to_end(tmp_path):
     scene = generate_scene("multi-room", 0, index=0)
-    sst, result = build_scene_sst(scene, 0, make_vlm("offline"))
-    scores = evaluate_sst(scene.memory_construction_view(), sst)
+    scene_path, folder, sst_path = tmp_path / "home.json", tmp_path / "explored", tmp_path / "h.sst"
+    save_scene(scene, scene_path)
+    explored = explore_command(scene_path, folder, seed=0)
+    built = build_command(sst_path, explore_dir=folder, png=tmp_path / "h.png")
+    assert built["depth"] == 3 and built["rooms"] == explored["rooms"]
+    assert (tmp_path / "h.png").read_bytes()[:4] == b"\x89PNG"
+    assert stats_command(sst_path)["pillars"] == built["pillars"]
+    assert "pillar:" in show_command(sst_path)["text"]
+    scores = evaluate_sst(scene.memory_construction_view(), SST.load(sst_path))
     assert scores["levels"] == 3 and scores["keyless_pillars"] == 0
     assert scores["support"]["precision"] >= 0.9 and scores["support"]["recall"] >= 0.9
     assert scores["room_accuracy"] >= 0.9
-    assert len(sst.children("root")) == len(result.rooms.rooms)
-    assert sst.stats()["size_mb"] < 1.0
-    path = tmp_path / "home.sst"
-    sst.save(path)
-    assert stats_command(path)["pillars"] == len(sst.of_kind("pillar"))
+    assert built["size_mb"] < 1.0
 
 
 def test_imported_procthor_house_support_comes_from_the_house_file():

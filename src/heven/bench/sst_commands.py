@@ -19,6 +19,7 @@ from heven.agent.sst.build import SSTConfig, build_sst
 from heven.agent.sst.model import SST
 from heven.agent.sst.render import render_png, render_text
 from heven.bench.explore_run import explore_scene, load_exploration, save_exploration
+from heven.bench.sst_eval import build_scene_sst
 from heven.core import InputError
 from heven.core.grid import FloorGrid
 from heven.vlm import make_vlm
@@ -63,9 +64,8 @@ def build_command(
         source = str(explore_dir)
     else:
         explore_config = ExploreConfig()
-        result, object_map = explore_scene(load_scene(scene), seed, explore_config)  # type: ignore[arg-type]
+        sst, result = build_scene_sst(load_scene(scene), seed, model, config, explore_config)  # type: ignore[arg-type]
         grid = result.map.to_floor_grid(explore_config.planning_radius)
-        sst = build_sst(object_map, grid, result.rooms, model, config)
         source = str(scene)
     sst.save(out)
     if png is not None:
