@@ -115,6 +115,12 @@ def make_pillar(key: Entity, members: list[Entity]) -> SSTNode:
     )
 
 
+def make_object(entity: Entity) -> SSTNode:
+    """An L0 object node (parent unset) for an entity."""
+    centre = np.array(entity.box.center[:2], float)
+    return SSTNode(entity.id, "object", None, [], "", centre, key=entity)
+
+
 class SSTBuilder:
     """Builds trees on one agent map: its floor grid, its rooms and a VLM for captions.
     `heven.agent.sst.update` reuses it to rebuild one room."""
@@ -133,28 +139,26 @@ class SSTBuilder:
         entities = sorted(entities, key=lambda e: id_order(e.id))
         self.usage = Usage()
         root = SSTNode(SST.ROOT, "root", None, [], "", np.zeros(2))
-        nodes = {SST.ROOT: root}
+        sst = SST({SST.ROOT: root}, self.config.depth)
         if self.config.depth == 0:
             for entity in entities:
-                node = SSTNode(entity.id, "object", SST.ROOT, [], "", _xy(entity), key=entity)
-                self._attach(nodes, node, SST.ROOT)
-            return SST(nodes, 0)
+                sst.add(make_object(entity), SST.ROOT)
+            return sst
         groups, _ = group_pillars(entities, self.config.support)
         pillars = [make_pillar(entities[k], [entities[m] for m in ms]) for k, ms in groups]
         if self.config.depth == 1:
             for pillar in pillars:
-                self._attach(nodes, pillar, SST.ROOT)
-            return SST(nodes, 1)
+                sst.add(pillar, SST.ROOT)
+            return sst
         by_room: dict[int, list[SSTNode]] = {}
         for pillar in pillars:
             by_room.setdefault(self.room_of(pillar.key.box), []).append(pillar)  # type: ignore[union-attr]
-        sst = SST(nodes, self.config.depth)
         for room_id in sorted(by_room):
             parent = SST.ROOT
             if self.config.depth == 3:
                 parent = f"room:{room_id}"
                 centre = self._room_centre(room_id, by_room[room_id])
-                self._attach(nodes, SSTNode(parent, "room", SST.ROOT, [], "", centre), SST.ROOT)
+                sst.add(SSTNode(parent, "room", None, [], "", centre), SST.ROOT)
             self.add_areas(sst, parent, room_id, by_room[room_id])
         if self.config.depth == 3:
             for room in sst.children(SST.ROOT):
@@ -191,9 +195,9 @@ class SSTBuilder:
         for k, group in enumerate(ordered, start=1):
             area_id = f"area:{room_id}.{k}"
             centre = np.mean([p.center for p in group], axis=0)
-            self._attach(sst.nodes, SSTNode(area_id, "area", parent, [], "", centre), parent)
+            sst.add(SSTNode(area_id, "area", None, [], "", centre), parent)
             for pillar in sorted(group, key=lambda p: id_order(p.id)):
-                self._attach(sst.nodes, pillar, area_id)
+                sst.add(pillar, area_id)
             sst.node(area_id).caption = self.caption([sst.describe(p.id) for p in group])
 
     def caption_room(self, sst: SST, room_id: str) -> None:
@@ -279,12 +283,6 @@ class SSTBuilder:
 
     # ----------------------------------------------------------------- helpers
 
-    @staticmethod
-    def _attach(nodes: dict[str, SSTNode], node: SSTNode, parent: str) -> None:
-        node.parent = parent
-        nodes[node.id] = node
-        nodes[parent].children.append(node.id)
-
     def _room_centre(self, room_id: int, pillars: Sequence[SSTNode]) -> np.ndarray:
         if self.rooms is not None:
             for room in self.rooms.rooms:
@@ -314,10 +312,6 @@ class SSTBuilder:
         row, col = np.clip(self.grid.to_cell(b), 0, np.array(self.grid.shape) - 1)
         goal[row, col] = True
         return self.grid.geodesic_distance(a, goal)
-
-
-def _xy(entity: Entity) -> np.ndarray:
-    return np.array(entity.box.center[:2], float)
 
 
 def build_sst(

@@ -185,6 +185,15 @@ class SST:
             result.detach(leaf_id)
         return result
 
+    def add(self, node: SSTNode, parent: str) -> str:
+        """Put `node` in the tree as the last child of `parent`; its id."""
+        if node.id in self.nodes:
+            raise InputError(f"the SST already has a node {node.id!r}")
+        node.parent = parent
+        self.node(parent).children.append(node.id)
+        self.nodes[node.id] = node
+        return node.id
+
     def detach(self, node_id: str) -> None:
         """Remove a node and its subtree in place, then its ancestors left childless."""
         node = self.node(node_id)

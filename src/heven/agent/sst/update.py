@@ -44,7 +44,7 @@ import numpy as np
 
 from heven.agent.perception.backproject import BoxEstimateConfig, backproject, estimate_box
 from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
-from heven.agent.sst.build import SSTBuilder, id_order, make_pillar
+from heven.agent.sst.build import SSTBuilder, id_order, make_object, make_pillar
 from heven.agent.sst.model import SST, Entity, SSTNode
 from heven.agent.sst.support import floor_anchor, is_key_sized, supporter_of
 from heven.core import Box3D, Frame, InputError, Observation
@@ -379,8 +379,7 @@ class SSTUpdater:
         """Put an entity where it now belongs (module docstring, step 3); the leaf's id."""
         sst, support = self.sst, self.builder.config.support
         if sst.depth == 0:
-            node = SSTNode(entity.id, "object", SST.ROOT, [], "", _xy(entity), key=entity)
-            return self._insert(node, SST.ROOT)
+            return self.sst.add(make_object(entity), SST.ROOT)
         pillars = [leaf for leaf in sst.leaves() if leaf.key is not None]
         pool = [e for p in pillars for e in (p.key, *p.members)]
         owners = [p for p in pillars for _ in (p.key, *p.members)]
@@ -393,7 +392,7 @@ class SSTUpdater:
             pillar.members = sorted([*pillar.members, entity], key=lambda e: id_order(e.id))
             return pillar.id
         node = make_pillar(entity, [])
-        return self._insert(node, self._area_for(node))
+        return self.sst.add(node, self._area_for(node))
 
     def _area_for(self, pillar: SSTNode) -> str:
         """The parent of a new pillar: the nearest area of its room (the root if none)."""
@@ -406,12 +405,6 @@ class SSTUpdater:
         if not areas:
             return SST.ROOT
         return min(areas, key=lambda a: float(np.linalg.norm(a.center - pillar.center))).id
-
-    def _insert(self, node: SSTNode, parent: str) -> str:
-        node.parent = parent
-        self.sst.nodes[node.id] = node
-        self.sst.node(parent).children.append(node.id)
-        return node.id
 
     # ----------------------------------------------------------------- structure
 
@@ -473,7 +466,7 @@ class SSTUpdater:
             sst.node(area.parent).children.remove(area_id)  # type: ignore[arg-type]
             sst.reach = {k: v for k, v in sst.reach.items() if area_id not in k}
         for pillar in pillars:
-            pillar.parent = None
+            del sst.nodes[pillar.id]  # re-added under the new areas
         builder.usage = sst.usage
         builder.add_areas(sst, parent, room, pillars)
         new_areas = {p.parent for p in pillars}
@@ -500,7 +493,3 @@ class SSTUpdater:
         for room in sorted(r for r in rooms if r is not None and sst.node(r).kind == "room"):
             builder.caption_room(sst, room)
         sst.usage = builder.usage
-
-
-def _xy(entity: Entity) -> np.ndarray:
-    return np.array(entity.box.center[:2], float)
