@@ -27,12 +27,17 @@ class SearchConfig:
 
     Verification: pillar_radius, m, how close to a pillar's key entity the robot stands to
     look at it (added to half the entity's footprint diagonal, at most `pillar_radius_max`);
-    stop_radius, m, how close to a confirmed target it drives before STOP (inside the 1 m
-    success radius with the controller's arrival tolerance); confirm_confidence: the VLM
-    confidence a positive verification needs; min_detection_score: detections below it are
-    not candidates; look_angles: rad, headings relative to the pillar tried at close range;
-    revisit_radius, m: a candidate within this distance of one already checked is not sent to
-    the VLM again.
+    confirm_confidence: the VLM confidence that makes a candidate seen from afar (at a pillar
+    or on the move) worth a close-range check; close_confidence: the confidence the close-range
+    check needs for STOP (0.8: every attribute of the query read and matching, or one unread;
+    the offline VLM's factors are 0.85 per unread attribute, 0.7 for a differing detail).
+    Close-range check: drive to `stop_radius` m of the candidate (inside the 1 m success
+    radius with the controller's 0.15 m arrival tolerance; not closer, or an object on the
+    floor leaves the tilted camera's view), look at it at each of `close_angles` (rad), merge
+    the detections of the target category within `match_radius` m of it (majority
+    attributes) and verify the merged view. min_detection_score: detections below it are not
+    candidates; look_angles: rad, headings relative to a pillar looked at; revisit_radius, m:
+    a candidate within this distance of one already checked is not sent to the VLM again.
     """
 
     k: int = 2
@@ -43,10 +48,13 @@ class SearchConfig:
     max_rounds: int = 6
     pillar_radius: float = 0.5
     pillar_radius_max: float = 1.6
-    stop_radius: float = 0.5
+    stop_radius: float = 0.7
     confirm_confidence: float = 0.5
+    close_confidence: float = 0.8
     min_detection_score: float = 0.2
     look_angles: tuple[float, ...] = (0.0, 0.6, -0.6)
+    close_angles: tuple[float, ...] = (0.0, 0.3, -0.3)
+    match_radius: float = 0.4
     revisit_radius: float = 0.5
 
     def __post_init__(self) -> None:

@@ -6,8 +6,9 @@
    then the best area, then the best pillar as each level resolves; blocking mode sends it
    only when the pruning is complete.
 3. Traverse the pruned sub-tree (`traversal.Traversal`): drive to each chosen leaf, look at it
-   from close range (several headings) and send each candidate of the target category to the
-   VLM `verify`. A confirmed candidate: drive next to it and STOP.
+   (several headings) and send each candidate of the target category to the VLM `verify`.
+   A plausible candidate gets a close-range check: drive next to it, look again from a few
+   headings, merge the views (majority label and attributes) and verify; confirmed: STOP.
 4. While the robot moves, every camera frame's candidates go to the VLM (`watch`); a positive
    answer interrupts the drive for a close-range check of that candidate.
 5. An exhausted sub-tree: remove the visited leaves and prune again (at most `max_rounds`
@@ -41,7 +42,7 @@ from heven.agent.runtime.effects import (
 )
 from heven.agent.search.config import SearchConfig
 from heven.agent.search.pruning import Pruned, prune
-from heven.agent.search.sightings import Sighting, sightings
+from heven.agent.search.sightings import Sighting, merge, sightings
 from heven.agent.search.traversal import Choice, Traversal
 from heven.agent.sst.model import SST, SSTNode
 from heven.core import VLM, Clock, Observation, Pose2D
@@ -134,12 +135,16 @@ class SearchPlanner:
         return category
 
     def _on_level(self, level: int, best: str) -> Effect | None:
-        """Speculative execution: head for the best node of each resolved level."""
+        """Speculative execution: head for the best node of each level as it resolves."""
+        if not self.config.speculative:
+            return None
         node = self.sst.node(best)
-        if not self.config.speculative or node.kind in ("pillar", "object"):
-            return None  # the traversal sends the robot to its first leaf
-        self._note("go", f"heading for {best} while the next level is scored")
-        return Send(GoTo(node.center, self._room_radius(), best))
+        if node.kind in ("pillar", "object"):
+            radius = self._leaf_radius(node)
+        else:
+            radius = self._room_radius()
+        self._note("go", f"heading for {best} while the pruning goes on")
+        return Send(GoTo(node.center, radius, best))
 
     def _visit(self, leaf: SSTNode) -> Generator[Effect, Any, bool]:
         """Drive to a leaf and verify it; True when the target was confirmed (robot at it)."""
@@ -157,11 +162,12 @@ class SearchPlanner:
         return (yield from self._look_at(leaf.center, leaf.id))
 
     def _look_at(self, center: np.ndarray, what: str) -> Generator[Effect, Any, bool]:
-        """Close-range verification: face `center` at each look angle, verify candidates."""
+        """Verification at a pillar: face it at each look angle; each candidate the VLM finds
+        plausible gets a close-range check. True when one was confirmed (robot at it)."""
         yield Mark("verifying")
         rejected = 0
-        here = self.pose().xy
         for angle in self.config.look_angles:
+            here = self.pose().xy
             yield Send(Face(here + _rotate(center - here, angle), what))
             yield Arrive()
             observation = yield Look()
@@ -171,41 +177,59 @@ class SearchPlanner:
                 answer = yield Ask(
                     lambda s=sighting: self.vlm.verify(self.query, s.view()), "verify"
                 )
-                if self._positive(answer):
-                    self._note(
-                        "verify",
-                        f"{what}: {sighting.label} at {_xy(sighting.xy)} confirmed "
-                        f"({answer.confidence:.2f})",
-                    )
-                    yield Mark("searching")
-                    return (yield from self._stop_at(sighting))
-                self._rejected.append(sighting.xy)
+                if self._positive(answer, self.config.confirm_confidence):
+                    if (yield from self._close_check(sighting, what)):
+                        return True
+                    yield Mark("verifying")
+                else:
+                    self._rejected.append(sighting.xy)
                 rejected += 1
-        self._note(
-            "verify",
-            f"{what}: no {self.category}"
-            + (f" ({rejected} candidates rejected)" if rejected else ""),
-        )
+        detail = f" ({rejected} candidates rejected)" if rejected else ""
+        self._note("verify", f"{what}: no {self.category}{detail}")
         yield Mark("searching")
         return False
 
-    def _check_sighting(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
-        """A candidate confirmed on the move: drive to it and verify it at close range."""
-        self._note(
-            "sighting", f"{sighting.label} at {_xy(sighting.xy)} confirmed on the move: closing in"
-        )
-        yield Send(GoTo(sighting.xy, self.config.stop_radius, "sighting"))
-        outcome = yield Arrive()
-        if isinstance(outcome, Interrupt) or outcome.reached:
-            return (yield from self._look_at(sighting.xy, "sighting"))
-        self._rejected.append(sighting.xy)
-        return False
-
-    def _stop_at(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
-        yield Send(GoTo(sighting.xy, self.config.stop_radius, "target"))
+    def _close_check(self, sighting: Sighting, what: str) -> Generator[Effect, Any, bool]:
+        """Close-range verification of a candidate: drive next to it, look at it from a few
+        headings, verify the merged view; True (robot at it) when confirmed."""
+        cfg = self.config
+        yield Mark("verifying")
+        yield Send(GoTo(sighting.xy, cfg.stop_radius, "candidate"))
         yield Arrive()
-        self._note("stop", f"STOP at {_xy(self.pose().xy)}, next to the {sighting.label}")
+        here, views = self.pose().xy, []
+        for angle in cfg.close_angles:
+            yield Send(Face(here + _rotate(sighting.xy - here, angle), "candidate"))
+            yield Arrive()
+            observation = yield Look()
+            views += [
+                view
+                for view in sightings(observation, self.category, cfg.min_detection_score)
+                if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
+            ]
+        self._rejected.append(sighting.xy)
+        if not views:
+            self._note("verify", f"{what}: no {self.category} close up at {_xy(sighting.xy)}")
+            return False
+        merged = merge(views)
+        answer = yield Ask(lambda: self.vlm.verify(self.query, merged.view()), "verify")
+        if not self._positive(answer, cfg.close_confidence):
+            confidence = f"{answer.confidence:.2f}" if answer.ok else answer.error
+            self._note("verify", f"{what}: close up, not the one asked for ({confidence})")
+            return False
+        self._note(
+            "stop",
+            f"STOP at {_xy(self.pose().xy)}: {merged.label} "
+            f"({', '.join(merged.attributes.values()) or 'no attributes read'}) confirmed at "
+            f"close range ({answer.confidence:.2f})",
+        )
         return True
+
+    def _check_sighting(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
+        """A candidate confirmed on the move: check it at close range."""
+        self._note("sighting", f"{sighting.label} at {_xy(sighting.xy)} plausible on the move")
+        found = yield from self._close_check(sighting, "sighting")
+        yield Mark("searching")
+        return found
 
     # ------------------------------------------------------------------ on-the-move checks
 
@@ -222,14 +246,13 @@ class SearchPlanner:
         return ()
 
     def interrupts(self, ask: Ask, answer: Any) -> bool:
-        return self._positive(answer)
+        return self._positive(answer, self.config.confirm_confidence)
 
     # ------------------------------------------------------------------ helpers
 
-    def _positive(self, answer: Any) -> bool:
-        return bool(
-            answer.ok and answer.is_target and answer.confidence >= self.config.confirm_confidence
-        )
+    @staticmethod
+    def _positive(answer: Any, confidence: float) -> bool:
+        return bool(answer.ok and answer.is_target and answer.confidence >= confidence)
 
     def _near(self, xy: np.ndarray, places: list[np.ndarray]) -> bool:
         return any(np.linalg.norm(xy - p) <= self.config.revisit_radius for p in places)

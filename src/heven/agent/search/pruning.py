@@ -6,11 +6,12 @@ L0) and the top-k are kept and expanded. The result is a pruned sub-tree that ke
 spatial grouping: `kept[parent]` lists the kept children of each kept node, best first.
 
 The pruning is a generator of runtime `Ask` effects, so that the planner can run it on either
-clock; after each level it calls `on_level(level, best_node_id)` (best: the best kept child of
-the previous level's best, so the target refines within the chosen room) and yields the effect it
-returns, if any (speculative execution sends the refined target there). A failed VLM call
-falls back to the last scores known for those candidates, else to uniform scores: the search
-goes on, never crashes.
+clock. As soon as the children of the previous level's best node are scored (they are scored
+first at their level, kept nodes coming best first), it calls `on_level(level, best_child)`
+and yields the effect that returns, if any: speculative execution sends the refined target
+there (room, then area, then pillar) while the rest of the level is still being scored. A
+failed VLM call falls back to the last scores known for those candidates, else to uniform
+scores: the search goes on, never crashes.
 """
 
 from __future__ import annotations
@@ -84,22 +85,14 @@ def prune(
                 pruned.joint[child_id] = parent_joint * scores[child_id]
                 if sst.children(child_id):
                     next_frontier.append(child_id)
-        best = _refined(pruned, frontier, best)
-        effect = on_level(level, best) if best is not None and on_level is not None else None
-        if effect is not None:
-            yield effect
+            if parent == best:  # scored first at its level: the kept nodes come best first
+                best = chosen[0]
+                effect = on_level(level, best) if on_level is not None else None
+                if effect is not None:
+                    yield effect
         frontier, level = next_frontier, level + 1
     pruned.joint = {leaf: pruned.joint[leaf] for leaf in pruned.kept_leaves()}
     return pruned
-
-
-def _refined(pruned: Pruned, frontier: list[str], best: str | None) -> str | None:
-    """The best node of the level just scored: the best kept child of the previous level's
-    best node (progressive refinement), or the best joint score when that one was a leaf."""
-    if pruned.kept.get(best):
-        return pruned.kept[best][0]
-    children = [c for p in frontier for c in pruned.kept.get(p, [])]
-    return max(children, key=lambda c: (pruned.joint[c], c), default=None)
 
 
 def _scores_or_fallback(

@@ -6,6 +6,7 @@ candidate; its position is the median of its back-projected mask pixels, xy in m
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,12 +29,12 @@ class Sighting:
         return ObjectView(self.label, dict(self.attributes))
 
 
-def sightings(observation: Observation, category: str, min_score: float) -> list[Sighting]:
-    """Candidates of `category` in `observation`, best detection score first."""
+def sightings(observation: Observation, category: str | None, min_score: float) -> list[Sighting]:
+    """Candidates of `category` (any label for None) in `observation`, best score first."""
     frame = observation.frame
     found = []
     for detection in observation.detections:
-        if detection.label != category or detection.score < min_score:
+        if (category is not None and detection.label != category) or detection.score < min_score:
             continue
         points = backproject(detection.mask, frame.depth, frame.intrinsics, frame.world_from_camera)
         if len(points) == 0:
@@ -43,3 +44,21 @@ def sightings(observation: Observation, category: str, min_score: float) -> list
             Sighting(xy, detection.label, dict(detection.attributes), detection.score, frame.time)
         )
     return sorted(found, key=lambda s: -s.score)
+
+
+def merge(views: list[Sighting]) -> Sighting:
+    """One sighting from several views (N >= 1) of an object: the majority label (ties: the
+    first seen), each attribute's majority value among the views that read it, the mean
+    position."""
+    labels = Counter(v.label for v in views)
+    label = max(labels, key=lambda name: (labels[name], -_first(views, name)))
+    attributes = {}
+    for key in sorted({k for v in views for k in v.attributes}):
+        values = Counter(v.attributes[key] for v in views if key in v.attributes)
+        attributes[key] = values.most_common(1)[0][0]
+    xy = np.mean([v.xy for v in views], axis=0)
+    return Sighting(xy, label, attributes, max(v.score for v in views), views[-1].time)
+
+
+def _first(views: list[Sighting], label: str) -> int:
+    return next(i for i, v in enumerate(views) if v.label == label)
