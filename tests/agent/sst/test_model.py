@@ -75,3 +75,18 @@ def test_png_overlay(sst, grid, tmp_path):
 
     image = matplotlib.image.imread(path)
     assert image.shape[0] > 100 and image.shape[1] > 100
+
+
+def test_add_and_detach(sst):
+    from tests.agent.sst.conftest import entity
+
+    from heven.agent.sst.build import make_object
+
+    node = make_object(entity(40, "cup", (1.0, 1.0, 0.6), (0.1, 0.1, 0.1)))
+    assert sst.add(node, "area:1.1") == "object:40"
+    assert sst.parent("object:40").id == "area:1.1"
+    with pytest.raises(InputError, match="already has a node 'object:40'"):
+        sst.add(node, "area:1.2")
+    sst.detach("area:1.1")  # a subtree goes whole
+    assert not {"area:1.1", "pillar:1", "pillar:4", "object:40"} & set(sst.nodes)
+    assert ("area:1.1", "area:1.2") not in sst.reach
