@@ -197,15 +197,18 @@ class SST:
     def detach(self, node_id: str) -> None:
         """Remove a node and its subtree in place, then its ancestors left childless."""
         node = self.node(node_id)
-        for child in list(node.children):
-            self.detach(child)
-        parent = self.nodes.get(node.parent) if node.parent is not None else None
-        del self.nodes[node_id]
-        self.reach = {k: v for k, v in self.reach.items() if node_id not in k}
-        if parent is not None:
-            parent.children.remove(node_id)
-            if not parent.children and parent.id != self.ROOT:
-                self.detach(parent.id)
+        if node.parent is None:
+            raise InputError("the root cannot be removed")
+        gone, stack = set(), [node_id]
+        while stack:
+            current = self.nodes.pop(stack.pop())
+            gone.add(current.id)
+            stack.extend(current.children)
+        self.reach = {k: v for k, v in self.reach.items() if not gone & set(k)}
+        parent = self.nodes[node.parent]
+        parent.children.remove(node_id)
+        if not parent.children and parent.id != self.ROOT:
+            self.detach(parent.id)
 
     # ----------------------------------------------------------------- files and figures
 
