@@ -1,5 +1,6 @@
 """Bottom-up construction on the hand-made two-room map: areas, rooms, captions, reach, depths."""
 
+import dataclasses
 import math
 import random
 
@@ -7,7 +8,8 @@ import pytest
 from tests.agent.sst.conftest import CAPTION_USAGE, EchoVLM, bedroom_and_office, entity
 
 from heven.agent.sst.build import SSTBuilder, SSTConfig, build_sst, make_pillar
-from heven.core import InputError
+from heven.agent.sst.support import SupportConfig
+from heven.core import ConfigError, InputError
 
 
 def children_ids(sst, node_id):
@@ -113,6 +115,16 @@ def test_without_a_room_map_areas_cover_all_pillars(grid):
     sst = build_sst(bedroom_and_office(), grid, None, EchoVLM(), SSTConfig(depth=2))
     assert all(a.id.startswith("area:0.") for a in sst.children("root"))
     assert len(sst.leaves()) == 6
+
+
+def test_config_from_a_table_round_trips_and_names_unknown_fields():
+    config = SSTConfig(depth=2, cut=0.4, support=SupportConfig(sink=0.03))
+    assert SSTConfig.from_dict(dataclasses.asdict(config)) == config
+    assert SSTConfig.from_dict({"alpha": 0.5}).alpha == 0.5
+    with pytest.raises(ConfigError, match=r"'support\.snk'"):
+        SSTConfig.from_dict({"support": {"snk": 0.1}})
+    with pytest.raises(ConfigError, match="'alpah'"):
+        SSTConfig.from_dict({"alpah": 0.1})
 
 
 def test_bad_config_is_an_input_error():

@@ -39,7 +39,7 @@ import math
 import re
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
@@ -49,7 +49,7 @@ from heven.agent.mapping.rooms import RoomMap
 from heven.agent.perception.objects import ObjectMap
 from heven.agent.sst.model import SST, Entity, SSTNode, reach_key
 from heven.agent.sst.support import SupportConfig, group_pillars
-from heven.core import VLM, InputError, Usage
+from heven.core import VLM, ConfigError, InputError, Usage
 from heven.core.grid import FloorGrid
 
 log = logging.getLogger(__name__)
@@ -78,6 +78,20 @@ class SSTConfig:
             raise InputError(f"SST depth must be 0, 1, 2 or 3 (got {self.depth})")
         if not 0.0 <= self.alpha <= 1.0 or self.geo_scale <= 0 or self.cut <= 0:
             raise InputError(f"SST config: alpha in [0, 1], geo_scale and cut > 0: {self}")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SSTConfig:
+        """The inverse of `dataclasses.asdict` (e.g. a TOML/YAML table); ConfigError naming an
+        unknown field."""
+        known = {f.name for f in fields(cls)} | {f"support.{f.name}" for f in fields(SupportConfig)}
+        values = dict(data)
+        support = dict(values.pop("support", {}))
+        unknown = sorted((set(values) | {f"support.{k}" for k in support}) - known)
+        if unknown:
+            raise ConfigError(f"unknown SST config field {unknown[0]!r}")
+        if "container_words" in support:
+            support["container_words"] = tuple(support["container_words"])
+        return cls(**values, support=SupportConfig(**support))
 
 
 def entities_of(object_map: ObjectMap) -> list[Entity]:
