@@ -8,7 +8,8 @@ import pytest
 from heven.agent.mapping.rooms import segment_rooms
 from heven.agent.sst.build import build_sst
 from heven.agent.sst.model import SST, Entity
-from heven.bench.sst_commands import build_command, explore_command, show_command, stats_command
+from heven.bench.explore_commands import explore_command
+from heven.bench.sst_commands import build_command, show_command, stats_command
 from heven.bench.sst_eval import evaluate_sst
 from heven.core import InputError
 from heven.world.generation import generate_scene

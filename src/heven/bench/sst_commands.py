@@ -1,10 +1,9 @@
 """What the `heven sst ...` commands do, as pure functions returning JSON-ready dicts (the CLI
 parses, calls one of them, prints).
 
-- `explore_command(scene, out)`: explore a scene file and write an exploration folder
-  (`explore_run.save_exploration`), the input of `build_command(explore_dir=...)`.
-- `build_command(out, explore_dir=... | scene=...)`: the SST of an exploration folder, or of
-  a scene file explored first; written to `out`, optionally with its PNG overlay.
+- `build_command(out, explore_dir=... | scene=...)`: the SST of an exploration folder (as
+  `heven explore` writes it, `explore_commands.explore_command`), or of a scene file explored
+  first; written to `out`, optionally with its PNG overlay.
 - `show_command(path)`: the text rendering; with an exploration folder also the PNG overlay.
 - `stats_command(path)`: rooms, areas, pillars, members, size_mb, depth and more.
 """
@@ -18,28 +17,12 @@ from heven.agent.mapping.explore import ExploreConfig
 from heven.agent.sst.build import SSTConfig, build_sst
 from heven.agent.sst.model import SST
 from heven.agent.sst.render import render_png, render_text
-from heven.bench.explore_run import explore_scene, load_exploration, save_exploration
+from heven.bench.explore_run import load_exploration
 from heven.bench.sst_eval import build_scene_sst
 from heven.core import InputError
 from heven.core.grid import FloorGrid
 from heven.vlm import make_vlm
 from heven.world.scene import load_scene
-
-
-def explore_command(scene: str | os.PathLike, out: str | os.PathLike, seed: int = 0) -> dict:
-    """Explore the scene file's memory-construction view; write the folder `out`."""
-    loaded = load_scene(scene)
-    config = ExploreConfig()
-    result, object_map = explore_scene(loaded, seed, config)
-    save_exploration(out, loaded.id, seed, result, object_map, config)
-    return {
-        "scene": loaded.id,
-        "out": str(out),
-        "steps": result.steps,
-        "stop_reason": result.stop_reason,
-        "objects": len(object_map.objects()),
-        "rooms": len(result.rooms.rooms),
-    }
 
 
 def build_command(
