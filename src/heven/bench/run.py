@@ -114,6 +114,11 @@ def _append(path: Path, row: dict) -> None:
         os.fsync(file.fileno())
 
 
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    text = "".join(json.dumps(row, sort_keys=True) + "\n" for row in rows)
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
 def _episodes(
     scenes: dict[str, str], episodes_file: str | os.PathLike | None, per_scene: int, seed: int
 ) -> list[Episode]:
@@ -171,7 +176,9 @@ def run_bench(
     job = BenchJob(scene_files, str(out / "cache"), seed, vlm, vlm_config or VLMConfig(), depths)
 
     results = out / RESULTS
-    done = {(r["episode"], r["method"]) for r in read_results(results)}
+    finished = read_results(results)
+    _write_rows(results, finished)  # without a line torn by an interruption
+    done = {(r["episode"], r["method"]) for r in finished}
     todo = [(e, m) for e in all_episodes for m in chosen if (e.id, m.name) not in done]
     needed = sorted({e.scene_id for e, m in todo if m.kind != "oracle"})
     memory_tasks = [(job, scene_id) for scene_id in needed]
@@ -185,8 +192,7 @@ def run_bench(
     rank = {m.name: i for i, m in enumerate(chosen)}
     rows = [r for r in read_results(results) if r["episode"] in order and r["method"] in rank]
     rows.sort(key=lambda r: (order[r["episode"]], rank[r["method"]]))
-    text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
-    write_bytes_atomic(results, text.encode("utf-8"))
+    _write_rows(results, rows)
     summary = summarize(rows, [m.name for m in chosen])
     write_json_atomic(out / "summary.json", summary)
     command = (

@@ -53,6 +53,51 @@ def detector_seed(seed: int, episode_id: str) -> int:
     return (seed * 1_000_003 + zlib.crc32(episode_id.encode("utf-8"))) % 2**32
 
 
+@dataclass
+class AgentRun:
+    """What a search method did, before scoring: trajectory (T, 3), how and why it ended, the
+    time split, the VLM cost, and the planner's decisions (JSON-ready)."""
+
+    trajectory: np.ndarray
+    end_reason: str
+    reason: str
+    times: SearchTime
+    tokens: int = 0
+    vlm_seconds: float = 0.0
+    vlm_calls: int = 0
+    idle_fraction: float = 0.0
+    decisions: list = field(default_factory=list)
+
+
+def run_search(
+    robot: SimRobot,
+    query: str,
+    method: Method,
+    memory: SceneMemory,
+    vlm: VLM,
+    config: EpisodeConfig | None = None,
+) -> AgentRun:
+    """Run a search method for `query` from the robot's pose, on the virtual clock."""
+    cfg = config or EpisodeConfig()
+    sst = memory.ssts[method.sst_depth]
+    planner = SearchPlanner(
+        sst, vlm, query, memory.grid, lambda: robot.pose, robot.clock, method.search
+    )
+    record = run_virtual(robot, planner, memory.grid, cfg.runtime)
+    t = record.times
+    return AgentRun(
+        record.poses(),
+        record.end_reason,
+        record.reason,
+        SearchTime(record.total_time, t["moving"], t["waiting_vlm"], t["verifying"]),
+        record.tokens,
+        record.vlm_seconds,
+        len(record.calls),
+        record.idle_fraction,
+        [d.to_dict() for d in planner.decisions],
+    )
+
+
 def run_episode(
     scene: Scene,
     episode: Episode,
@@ -70,39 +115,23 @@ def run_episode(
     with SimRobot(scene, start=episode.start_pose, detector=detector) as robot:
         if method.kind == "oracle":
             drive = _oracle_drive(scene, robot, np.array(target.box.center[:2]), cfg)
-            trajectory, end_reason, reason = drive.trajectory, drive.end_reason, ""
             times = SearchTime(drive.moving_seconds, drive.moving_seconds)
-            tokens, vlm_seconds, calls, decisions, idle = 0, 0.0, 0, [], 0.0
+            run = AgentRun(drive.trajectory, drive.end_reason, "", times)
         else:
             if memory is None or vlm is None:
                 raise ValueError(f"method {method.name} needs the scene's memory and a VLM")
-            sst = memory.ssts[method.sst_depth]
-            planner = SearchPlanner(
-                sst,
-                vlm,
-                episode.query,
-                memory.grid,
-                lambda: robot.pose,
-                robot.clock,
-                method.search,
-            )
-            record = run_virtual(robot, planner, memory.grid, cfg.runtime)
-            trajectory, end_reason, reason = record.poses(), record.end_reason, record.reason
-            t = record.times
-            times = SearchTime(record.total_time, t["moving"], t["waiting_vlm"], t["verifying"])
-            tokens, vlm_seconds, calls = record.tokens, record.vlm_seconds, len(record.calls)
-            decisions, idle = [d.to_dict() for d in planner.decisions], record.idle_fraction
+            run = run_search(robot, episode.query, method, memory, vlm, cfg)
     result = score_episode(
         NavGrid.from_scene(scene),
         target,
         distractors,
-        trajectory,
-        end_reason,
+        run.trajectory,
+        run.end_reason,
         episode_id=episode.id,
         shortest_path=episode.shortest_path,
-        search_time=times,
-        vlm_tokens=tokens,
-        vlm_seconds=vlm_seconds,
+        search_time=run.times,
+        vlm_tokens=run.tokens,
+        vlm_seconds=run.vlm_seconds,
         config=cfg.metrics,
     )
     row = {
@@ -110,11 +139,11 @@ def run_episode(
         "scene": scene.id,
         "method": method.name,
         **result.to_dict(),
-        "reason": reason,
-        "vlm_calls": calls,
-        "idle_fraction": idle,
+        "reason": run.reason,
+        "vlm_calls": run.vlm_calls,
+        "idle_fraction": run.idle_fraction,
     }
-    return EpisodeRun(_rounded(row), trajectory, decisions)
+    return EpisodeRun(rounded(row), run.trajectory, run.decisions)
 
 
 def _oracle_drive(
@@ -141,12 +170,12 @@ def _oracle_drive(
     raise InputError(f"scene {scene.id}: the oracle finds no path to the target")
 
 
-def _rounded(value):
+def rounded(value):
     """Floats rounded to 6 decimals, recursively: stable, compact result lines."""
     if isinstance(value, float):
         return round(value, 6)
     if isinstance(value, dict):
-        return {k: _rounded(v) for k, v in value.items()}
+        return {k: rounded(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_rounded(v) for v in value]
+        return [rounded(v) for v in value]
     return value

@@ -1,0 +1,190 @@
+"""`heven search SCENE --query ...`: one search in a scene, explained.
+
+`search_scene` builds (or reuses) the scene's memory, places the robot at a seeded free pose,
+runs a search method for the query and, when the query names a target instance of the scene,
+scores the episode against it (ground truth for the metrics only). `format_search` gives a
+readable account of each decision; `trajectory_png` draws the trajectory over the SST.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from heven.agent.sst import SST
+from heven.bench.memory import scene_memory
+from heven.bench.methods import resolve_methods
+from heven.bench.metrics import score_episode
+from heven.bench.runner import EpisodeConfig, run_search
+from heven.core import InputError
+from heven.core.grid import FloorGrid
+from heven.core.io import write_bytes_atomic
+from heven.vlm import VLMConfig, make_vlm
+from heven.world.detector import DetectorConfig, SimulatedDetector
+from heven.world.navigation import NavGrid
+from heven.world.robot import SimRobot, sample_free_pose
+from heven.world.scene import Scene, SmallObject, load_scene
+
+
+def named_target(scene: Scene, query: str) -> SmallObject | None:
+    """The scene's instance the query names: of a target category named in the query, the one
+    whose attribute values share the most words with it (None if no category is named)."""
+    words = set(re.findall(r"[a-z]+", query.lower()))
+    named = [o for o in scene.objects if o.is_target_category and o.category in words]
+
+    def overlap(obj: SmallObject) -> int:
+        values = " ".join(obj.attributes.values()).lower()
+        return len(words & set(re.findall(r"[a-z]+", values)))
+
+    return max(named, key=lambda o: (overlap(o), o.id), default=None)
+
+
+def search_scene(
+    scene_path: str | os.PathLike,
+    query: str,
+    out: str | os.PathLike,
+    *,
+    method: str = "heven",
+    vlm: str = "offline",
+    vlm_config: VLMConfig | None = None,
+    seed: int = 0,
+) -> dict:
+    """Search `query` in the scene file; writes `<out>/search.png` and caches the memory in
+    `<out>/cache`. Returns the episode record: query, method, start, end, metrics (None when
+    the query names no instance of the scene), time split, VLM cost, decisions, png."""
+    chosen = resolve_methods(method)[0]
+    if chosen.kind == "oracle":
+        raise InputError("heven search runs a search method, not the oracle")
+    if not query.strip():
+        raise InputError("the query must be a non-empty string")
+    scene, out = load_scene(scene_path), Path(out)
+    vlm_config = vlm_config or VLMConfig()
+    memory = scene_memory(
+        scene, out / "cache", seed, make_vlm(vlm, vlm_config), (chosen.sst_depth,)
+    )
+    detector = SimulatedDetector(scene, DetectorConfig(seed=seed))
+    with SimRobot(scene, detector=detector) as robot:
+        robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
+        start = robot.pose
+        run = run_search(robot, query, chosen, memory, make_vlm(vlm, vlm_config))
+    target = named_target(scene, query)
+    metrics = None
+    if target is not None:
+        others = [o for o in scene.objects if o.category == target.category and o.id != target.id]
+        config = EpisodeConfig()
+        metrics = score_episode(
+            NavGrid.from_scene(scene),
+            target,
+            others,
+            run.trajectory,
+            run.end_reason,
+            episode_id=f"{scene.id}-search",
+            search_time=run.times,
+            vlm_tokens=run.tokens,
+            vlm_seconds=run.vlm_seconds,
+            config=config.metrics,
+        ).to_dict()
+    png = out / "search.png"
+    sst = memory.ssts[chosen.sst_depth]
+    target_xy = np.array(target.box.center[:2]) if target is not None else None
+    trajectory_png(sst, memory.grid, run.trajectory, png, query, target_xy)
+    return {
+        "scene": scene.id,
+        "query": query,
+        "method": chosen.name,
+        "start": start.to_list(),
+        "end": run.trajectory[-1].tolist(),
+        "end_reason": run.end_reason,
+        "reason": run.reason,
+        "target": target.id if target is not None else None,
+        "metrics": metrics,
+        "time": vars(run.times),
+        "vlm_calls": run.vlm_calls,
+        "tokens": run.tokens,
+        "vlm_seconds": run.vlm_seconds,
+        "idle_fraction": run.idle_fraction,
+        "decisions": run.decisions,
+        "png": str(png),
+    }
+
+
+def format_search(record: dict) -> str:
+    """The search record as readable lines: each decision with its time, then the outcome."""
+    lines = [f"query: {record['query']!r} in {record['scene']} ({record['method']})"]
+    lines += [f"{d['time']:7.1f} s  {d['kind']:9} {d['text']}" for d in record["decisions"]]
+    t = record["time"]
+    lines.append(
+        f"ended: {record['end_reason']} ({record['reason']}); {t['total']:.1f} s: moving "
+        f"{t['moving']:.1f}, waiting for the VLM {t['waiting_vlm']:.1f}, verifying "
+        f"{t['verifying']:.1f}; {record['vlm_calls']} VLM calls, {record['tokens']} tokens"
+    )
+    m = record["metrics"]
+    if m is None:
+        lines.append("metrics: the query names no object of this scene")
+    else:
+        lines.append(
+            f"metrics: {'success' if m['success'] else 'failure'} (target {record['target']}), "
+            f"SPL {m['spl']:.2f}, D2G {m['d2g']:.2f} m, {m['steps']:.0f} steps, "
+            f"CE {int(m['category_error'])}"
+        )
+    lines.append(f"picture: {record['png']}")
+    return "\n".join(lines)
+
+
+def trajectory_png(
+    sst: SST,
+    grid: FloorGrid,
+    trajectory: np.ndarray,
+    path: str | os.PathLike,
+    title: str = "",
+    target_xy: np.ndarray | None = None,
+    dpi: int = 110,
+) -> None:
+    """The agent's free space, the SST's pillars (key footprints, labelled), the trajectory
+    (T, 2 or 3) from its start (circle) to its end (square), and the target (star), as a PNG
+    written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    h, w = grid.shape
+    x0, y0 = grid.origin
+    extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
+    figure, axes = plt.subplots(figsize=(8, 8 * h / max(w, 1) + 0.6))
+    axes.imshow(~grid.free, origin="lower", extent=extent, cmap="Greys", vmin=0.0, vmax=1.6)
+    for leaf in sst.leaves():
+        if leaf.key is not None:
+            axes.add_patch(
+                Polygon(leaf.key.box.footprint(), closed=True, fc="tab:orange", alpha=0.5)
+            )
+            axes.text(*leaf.center, leaf.key.label.replace("_", " "), fontsize=5, ha="center")
+    for node in sst.nodes.values():
+        if node.kind == "room":
+            axes.text(
+                *node.center,
+                node.caption[:24],
+                fontsize=7,
+                weight="bold",
+                ha="center",
+                color="tab:blue",
+            )
+    xy = np.asarray(trajectory, dtype=float)[:, :2]
+    axes.plot(xy[:, 0], xy[:, 1], "-", lw=1.2, color="tab:red")
+    axes.plot(*xy[0], "o", color="tab:red")
+    axes.plot(*xy[-1], "s", color="tab:red")
+    if target_xy is not None:
+        axes.plot(*target_xy, "*", ms=12, color="gold", mec="black")
+    axes.set_xlabel("x (m)")
+    axes.set_ylabel("y (m)")
+    axes.set_aspect("equal")
+    axes.set_title(title[:80])
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(figure)
+    write_bytes_atomic(path, buffer.getvalue())

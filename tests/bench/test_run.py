@@ -1,0 +1,83 @@
+"""run_bench: resumable results, same seed same file, summaries and the report."""
+
+import json
+
+import pytest
+
+import heven.bench.run as bench_run
+from heven.bench.methods import resolve_methods
+from heven.bench.report import report_markdown, summarize
+from heven.core import InputError
+from heven.world.scene import save_scene
+
+
+@pytest.fixture
+def scenes(tmp_path, two_rooms):
+    folder = tmp_path / "scenes"
+    save_scene(two_rooms, folder / f"{two_rooms.id}.json")
+    return folder
+
+
+def run(scenes, out):
+    return bench_run.run_bench(scenes, out, "oracle", per_scene=3, seed=1)
+
+
+def test_an_interrupted_run_resumes_and_ends_with_the_same_results(scenes, tmp_path, monkeypatch):
+    full = tmp_path / "full"
+    summary = run(scenes, full)
+    lines = (full / "results.jsonl").read_text().splitlines()
+    assert len(lines) == 3 and summary["methods"]["oracle"]["episodes"] == 3
+
+    # An interrupted run: one finished row, then a line torn by the interruption.
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "results.jsonl").write_text(lines[0] + "\n" + lines[1][:25])
+    ran = []
+    original = bench_run.run_task
+    monkeypatch.setattr(
+        bench_run, "run_task", lambda job, e, m: ran.append(e.id) or original(job, e, m)
+    )
+    run(scenes, cut)
+    assert len(ran) == 2  # only the episodes not finished before
+    assert (cut / "results.jsonl").read_text() == (full / "results.jsonl").read_text()
+    assert json.loads((cut / "summary.json").read_text()) == summary
+
+
+def test_unknown_methods_and_bad_counts_are_input_errors(scenes, tmp_path):
+    with pytest.raises(InputError, match="unknown method 'heaven'"):
+        resolve_methods("heven,heaven")
+    with pytest.raises(InputError, match="workers"):
+        bench_run.run_bench(scenes, tmp_path / "o", "oracle", workers=0)
+    assert [m.name for m in resolve_methods("oracle, heven ,oracle")] == ["oracle", "heven"]
+
+
+def _row(method, size, success, waiting, total, d2g=0.0):
+    return {
+        "method": method,
+        "size_class": size,
+        "success": success,
+        "category_error": False,
+        "spl": 0.5 if success else 0.0,
+        "d2g": d2g,
+        "steps": 100.0,
+        "search_time": {"total": total, "waiting_vlm": waiting},
+        "vlm_tokens": 1000,
+        "vlm_seconds": 10.0,
+    }
+
+
+def test_summary_fractions_and_idle_time_over_the_episodes():
+    rows = [
+        _row("heven", "small", True, 2.0, 100.0),
+        _row("heven", "large", False, 8.0, 100.0, d2g=float("inf")),
+        _row("oracle", "small", True, 0.0, 20.0),
+    ]
+    summary = summarize(rows, ["heven", "oracle"])
+    heven = summary["methods"]["heven"]
+    assert heven["episodes"] == 2 and heven["sr"] == 0.5 and heven["spl"] == 0.25
+    assert heven["idle_fraction"] == pytest.approx(10.0 / 200.0)
+    assert heven["d2g"] == 0.0  # the unreachable end is left out
+    assert heven["by_size"]["small"]["sr"] == 1.0 and heven["by_size"]["medium"] == {"episodes": 0}
+    text = report_markdown(summary)
+    assert "| heven | 2 | 50.0 | 0.250 | 0.00 | 100 | 0.0 | 100.0 | 5.0 | 1000 | 10.0 |" in text
+    assert "| heven | 0 | - |" in text  # no medium object episode
