@@ -97,7 +97,7 @@ def test_vlm_score_json_shape_and_empty_query(capsys, tmp_path):
 
 
 @pytest.mark.slow
-def test_explore_then_eval_perception(capsys, tmp_path):
+def test_explore_then_eval_perception_then_sst(capsys, tmp_path):
     run(capsys, "scenes", "generate", "--suite", "single-room", "--out", str(tmp_path))
     scene = next(tmp_path.glob("*.json"))
     out = tmp_path / "explored"
@@ -110,3 +110,12 @@ def test_explore_then_eval_perception(capsys, tmp_path):
     report = json.loads(text)
     assert code == 0 and report["free_space"]["coverage"] == pytest.approx(summary["coverage"])
     assert report["furniture"]["recall"] >= 0.9
+    sst = tmp_path / "home.sst"
+    code, text, _ = run(capsys, "sst", "build", str(out), "--out", str(sst), "--json")
+    built = json.loads(text)
+    assert code == 0 and built["depth"] == 3 and built["rooms"] == 1 and built["pillars"] >= 1
+    code, text, _ = run(capsys, "sst", "stats", str(sst), "--json")
+    stats = json.loads(text)
+    assert code == 0 and stats["pillars"] == built["pillars"] and stats["size_mb"] < 1.0
+    code, text, _ = run(capsys, "sst", "show", str(sst))
+    assert code == 0 and text.count("pillar:") == built["pillars"]

@@ -176,6 +176,42 @@ def _eval_perception(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- sst ---------------------------------------------------------------------------------
+
+
+def _stats_line(stats: dict) -> str:
+    return (
+        f"depth {stats['depth']}: {stats['rooms']} rooms, {stats['areas']} areas, "
+        f"{stats['pillars']} pillars, {stats['members']} members, {stats['size_mb']:.3f} MB"
+    )
+
+
+def _sst_build(args: argparse.Namespace) -> int:
+    from heven.bench.sst_commands import build_command
+
+    r = build_command(
+        args.out, args.explore_dir, args.scene, args.seed, args.depth, args.vlm, args.png
+    )
+    _emit(args, r, f"wrote {args.out}: {_stats_line(r)}")
+    return 0
+
+
+def _sst_show(args: argparse.Namespace) -> int:
+    from heven.bench.sst_commands import show_command
+
+    r = show_command(args.sst, args.explore, args.png)
+    _emit(args, r, r["text"])
+    return 0
+
+
+def _sst_stats(args: argparse.Namespace) -> int:
+    from heven.bench.sst_commands import stats_command
+
+    r = stats_command(args.sst)
+    _emit(args, r, _stats_line(r))
+    return 0
+
+
 # --- vlm ---------------------------------------------------------------------------------
 
 
@@ -289,6 +325,23 @@ def build_parser() -> argparse.ArgumentParser:
     perception = _add(eval_cmds, "perception", _eval_perception, "object map, rooms, coverage")
     perception.add_argument("explore_dir", type=Path, help="folder written by heven explore")
     perception.add_argument("--scene", required=True, type=Path, help="the scene it explored")
+
+    sst = commands.add_parser("sst", help="build, show and measure the spatial semantic tree")
+    sst_cmds = sst.add_subparsers(dest="sst_command", required=True, metavar="ACTION")
+    build = _add(sst_cmds, "build", _sst_build, "build an SST from an exploration (or a scene)")
+    build.add_argument("explore_dir", nargs="?", type=Path, help="folder of heven explore")
+    build.add_argument("--scene", type=Path, help="explore this scene first instead")
+    build.add_argument("--seed", type=_non_negative_int, default=0)
+    build.add_argument("--depth", type=int, choices=[0, 1, 2, 3], default=3)
+    build.add_argument("--vlm", default="offline", help="VLM backend for the captions")
+    build.add_argument("--out", required=True, type=Path)
+    build.add_argument("--png", type=Path, help="also draw the tree over the agent's map")
+    show = _add(sst_cmds, "show", _sst_show, "print an SST as text (and draw it)")
+    show.add_argument("sst", type=Path)
+    show.add_argument("--explore", type=Path, help="its exploration folder, for --png")
+    show.add_argument("--png", type=Path)
+    stats = _add(sst_cmds, "stats", _sst_stats, "counts and size of an SST")
+    stats.add_argument("sst", type=Path)
 
     vlm = commands.add_parser("vlm", help="ask the VLM directly: score, verify, caption")
     vlm_cmds = vlm.add_subparsers(dest="vlm_command", required=True, metavar="ACTION")
