@@ -14,9 +14,12 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look
+from heven.agent.runtime.config import RuntimeConfig
+from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look, Planner
 from heven.agent.runtime.episode import EpisodeBase
 from heven.agent.runtime.record import EpisodeRecord
+from heven.core import Robot
+from heven.core.grid import FloorGrid
 from heven.core.observation import STOP_COMMAND
 
 log = logging.getLogger(__name__)
@@ -128,6 +131,8 @@ class ThreadedEpisode(EpisodeBase):
         self._checks.submit(check)
 
 
-def run_threaded(robot, planner, grid, config=None) -> EpisodeRecord:
+def run_threaded(
+    robot: Robot, planner: Planner, grid: FloorGrid, config: RuntimeConfig | None = None
+) -> EpisodeRecord:
     """Run one episode on the wall clock (see ThreadedEpisode)."""
     return ThreadedEpisode(robot, planner, grid, config).run()

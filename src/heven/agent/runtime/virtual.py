@@ -9,12 +9,16 @@ at time t is answered at once by the simulated backend and its result handed bac
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from typing import Any
 
-from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look
+from heven.agent.runtime.config import RuntimeConfig
+from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look, Planner
 from heven.agent.runtime.episode import EpisodeBase
 from heven.agent.runtime.record import EpisodeRecord
 from heven.agent.runtime.scheduler import EventScheduler
+from heven.core import Robot
+from heven.core.grid import FloorGrid
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +88,7 @@ class VirtualEpisode(EpisodeBase):
         self._waiting = None
         self._resume(result)
 
-    def _issue(self, ask: Ask, deliver) -> None:
+    def _issue(self, ask: Ask, deliver: Callable[[Ask, Any], None]) -> None:
         issued = self.robot.clock.now()
         try:
             result = ask.call()
@@ -116,6 +120,8 @@ class VirtualEpisode(EpisodeBase):
             self._interrupt.append(ask.tag)
 
 
-def run_virtual(robot, planner, grid, config=None) -> EpisodeRecord:
+def run_virtual(
+    robot: Robot, planner: Planner, grid: FloorGrid, config: RuntimeConfig | None = None
+) -> EpisodeRecord:
     """Run one episode on the robot's virtual clock (see VirtualEpisode)."""
     return VirtualEpisode(robot, planner, grid, config).run()
