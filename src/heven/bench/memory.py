@@ -24,9 +24,17 @@ from heven.world.scene import Scene
 log = logging.getLogger(__name__)
 
 
+#: m, the clearance from mapped obstacles the search plans with: the body's 0.25 m radius
+#: plus 2 cm. Memory construction explores with more (0.32 m, for unknown space); searching a
+#: mapped home, the robot must reach floor within 1 m of objects on wide furniture, and a
+#: graze is handled by the controller's re-planning.
+SEARCH_CLEARANCE = 0.27
+
+
 @dataclass
 class SceneMemory:
-    """What the agent remembers of a scene: its floor grid (planning) and SSTs by depth."""
+    """What the agent remembers of a scene: its floor grid (planning, with SEARCH_CLEARANCE)
+    and SSTs by depth."""
 
     grid: FloorGrid
     ssts: dict[int, SST]
@@ -58,4 +66,4 @@ def scene_memory(
         sst = build_sst(loaded.object_map, loaded.grid, loaded.rooms, vlm, SSTConfig(depth=depth))
         sst.save(path)
         ssts[depth] = sst
-    return SceneMemory(loaded.grid, ssts)
+    return SceneMemory(loaded.occupancy.to_floor_grid(SEARCH_CLEARANCE), ssts)

@@ -35,9 +35,11 @@ class SearchConfig:
     radius with the controller's 0.15 m arrival tolerance; not closer, or an object on the
     floor leaves the tilted camera's view), look at it at each of `close_angles` (rad), merge
     the detections of the target category within `match_radius` m of it (majority
-    attributes) and verify the merged view. min_detection_score: detections below it are not
-    candidates; look_angles: rad, headings relative to a pillar looked at; revisit_radius, m:
-    a candidate within this distance of one already checked is not sent to the VLM again.
+    attributes) and verify the merged view. When the agent's map has no way to within
+    `stop_radius`, it tries `approach_fallbacks` (m) in turn. min_detection_score:
+    detections below it are not candidates; look_angles: rad, headings relative to a pillar
+    looked at; revisit_radius, m: a candidate within this distance of one already checked is
+    not sent to the VLM again.
     """
 
     k: int = 2
@@ -49,6 +51,7 @@ class SearchConfig:
     pillar_radius: float = 0.5
     pillar_radius_max: float = 1.6
     stop_radius: float = 0.7
+    approach_fallbacks: tuple[float, ...] = (1.2, 1.7)
     confirm_confidence: float = 0.5
     close_confidence: float = 0.8
     min_detection_score: float = 0.2
@@ -62,6 +65,10 @@ class SearchConfig:
             raise InputError(f"unknown strategy {self.strategy!r} (known: {', '.join(STRATEGIES)})")
         if self.k < 1 or self.lam < 0 or self.tau_u < 0 or self.max_rounds < 1:
             raise InputError(f"search needs k >= 1, lam >= 0, tau_u >= 0, max_rounds >= 1: {self}")
+
+    @property
+    def approach_radii(self) -> tuple[float, ...]:
+        return (self.stop_radius, *self.approach_fallbacks)
 
     @property
     def effective_lam(self) -> float:

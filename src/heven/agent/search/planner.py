@@ -31,6 +31,7 @@ import numpy as np
 from heven.agent.runtime.commands import Face, GoTo
 from heven.agent.runtime.controller import approach_region
 from heven.agent.runtime.effects import (
+    Arrival,
     Arrive,
     Ask,
     Effect,
@@ -169,7 +170,7 @@ class SearchPlanner:
         for angle in self.config.look_angles:
             here = self.pose().xy
             yield Send(Face(here + _rotate(center - here, angle), what))
-            yield Arrive()
+            yield from _arrival()
             observation = yield Look()
             for sighting in sightings(observation, self.category, self.config.min_detection_score):
                 if self._near(sighting.xy, self._rejected):
@@ -194,12 +195,14 @@ class SearchPlanner:
         headings, verify the merged view; True (robot at it) when confirmed."""
         cfg = self.config
         yield Mark("verifying")
-        yield Send(GoTo(sighting.xy, cfg.stop_radius, "candidate"))
-        yield Arrive()
+        for radius in cfg.approach_radii:
+            yield Send(GoTo(sighting.xy, radius, "candidate"))
+            if (yield from _arrival()).reached:
+                break
         here, views = self.pose().xy, []
         for angle in cfg.close_angles:
             yield Send(Face(here + _rotate(sighting.xy - here, angle), "candidate"))
-            yield Arrive()
+            yield from _arrival()
             observation = yield Look()
             views += [
                 view
@@ -208,7 +211,12 @@ class SearchPlanner:
             ]
         self._rejected.append(sighting.xy)
         if not views:
-            self._note("verify", f"{what}: no {self.category} close up at {_xy(sighting.xy)}")
+            away = float(np.linalg.norm(here - sighting.xy))
+            self._note(
+                "verify",
+                f"{what}: no {self.category} seen close up at {_xy(sighting.xy)} "
+                f"(from {away:.1f} m)",
+            )
             return False
         merged = merge(views)
         answer = yield Ask(lambda: self.vlm.verify(self.query, merged.view()), "verify")
@@ -304,6 +312,15 @@ class SearchPlanner:
             f"next: {choice.leaf} ({text[:80]}), chosen at the {choice.level} level "
             f"({choice.node}, utility {choice.utility:.3f})",
         )
+
+
+def _arrival() -> Generator[Effect, Any, Arrival]:
+    """Wait for the controller to finish, ignoring on-the-move interrupts (used while a
+    verification is already under way)."""
+    outcome = yield Arrive()
+    while isinstance(outcome, Interrupt):
+        outcome = yield Arrive()
+    return outcome
 
 
 def _rotate(vector: np.ndarray, angle: float) -> np.ndarray:
