@@ -116,3 +116,12 @@ def test_speculative_execution_hides_the_pruning_behind_motion():
     moved_during_pruning = speculative.poses()[round(6.0 * 20), :2] - (START.x, START.y)
     assert np.linalg.norm(moved_during_pruning) > 1.0
     assert speculative.idle_fraction < blocking.idle_fraction
+
+
+def test_the_same_search_twice_gives_the_same_episode():
+    objects = [Seen("wallet", (7.0, 5.35)), Seen("wallet", (4.0, 3.4), {"color": "red"})]
+    first, planner_a, _ = search(objects)
+    second, planner_b, _ = search(objects)
+    assert first.trajectory == second.trajectory
+    assert planner_a.decisions == planner_b.decisions
+    assert first.calls == second.calls
