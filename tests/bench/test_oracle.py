@@ -4,11 +4,14 @@ import numpy as np
 import pytest
 
 from heven.bench.metrics import score_episode
-from heven.bench.oracle import OracleConfig, drive_to_region, planning_grid
-from heven.core import Pose2D
+from heven.bench.oracle import OracleConfig, drive_to_region, plan_route
+from heven.core import InputError, Pose2D
 from heven.core.grid import path_length
 from heven.world.navigation import NavGrid
 from heven.world.robot import SimRobot
+from heven.world.scene import parse_scene
+
+TABLE_XY = np.array([2.0, 1.5])
 
 
 @pytest.fixture
@@ -18,8 +21,7 @@ def drive(two_rooms):
     start = Pose2D(7.5, 0.6, np.pi)
     with SimRobot(two_rooms, start=start) as robot:
         cfg = OracleConfig()
-        plan = planning_grid(two_rooms, robot.config.body.radius, cfg)
-        goal = plan.success_region(np.array([2.0, 1.5]), cfg.goal_radius)
+        plan, goal = plan_route(two_rooms, robot.config.body.radius, start.xy, TABLE_XY, cfg)
         planned = path_length(plan.shortest_path(start.xy, goal))
         return drive_to_region(robot, plan, goal, cfg), robot, planned
 
@@ -50,8 +52,23 @@ def test_oracle_episode_scores_as_a_success_near_the_shortest_path(drive, two_ro
 def test_oracle_stops_at_the_step_limit(two_rooms):
     with SimRobot(two_rooms, start=Pose2D(7.5, 0.6, np.pi)) as robot:
         cfg = OracleConfig(step_limit=5)
-        plan = planning_grid(two_rooms, robot.config.body.radius, cfg)
-        goal = plan.success_region(np.array([2.0, 1.5]), cfg.goal_radius)
+        plan, goal = plan_route(two_rooms, robot.config.body.radius, robot.pose.xy, TABLE_XY, cfg)
         result = drive_to_region(robot, plan, goal, cfg)
     assert result.end_reason == "step_limit"
     assert robot.odometry.steps == pytest.approx(5, abs=0.25)
+
+
+def test_the_route_gives_up_the_margin_before_the_goal_depth(two_rooms_data):
+    """A 0.7 m door: passable by the 0.5 m robot with the grid's clearance, not with the
+    0.1 m safety margin on each side, so the route keeps the deep goal on the plain grid."""
+    walls = {wall["id"]: wall for wall in two_rooms_data["walls"]}
+    walls["inner-south"]["b"] = [4, 1.5 - 0.35]
+    walls["inner-north"]["a"] = [4, 1.5 + 0.35]
+    two_rooms_data["doors"][0]["width"] = 0.7
+    scene = parse_scene(two_rooms_data)
+    start = np.array([7.5, 0.6])
+    grid, goal = plan_route(scene, 0.25, start, TABLE_XY)
+    assert grid.config.robot_radius == pytest.approx(0.25)
+    assert np.array_equal(goal, grid.success_region(TABLE_XY, OracleConfig().goal_radius))
+    with pytest.raises(InputError, match="no way"):
+        plan_route(scene, 0.45, start, TABLE_XY)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from heven.bench.episodes import generate_episodes, save_episodes, target_and_distractors
 from heven.bench.metrics import SearchTime, score_episode
-from heven.bench.oracle import OracleConfig, drive_to_region, planning_grid
+from heven.bench.oracle import drive_to_region, plan_route
 from heven.core import InputError
 from heven.core.io import write_json_atomic
 from heven.world.generation import generate_scenes
@@ -36,10 +38,9 @@ def run_demo(out: Path, seed: int = 0) -> dict:
     grid = NavGrid.from_scene(scene)
     target, distractors = target_and_distractors(scene, episode)
     with SimRobot(scene, start=episode.start_pose) as robot:
-        oracle = OracleConfig()
-        plan = planning_grid(scene, robot.config.body.radius, oracle)
-        goal = plan.success_region(target.box.to_box().center[:2], oracle.goal_radius)
-        drive = drive_to_region(robot, plan, goal, oracle)
+        target_xy = np.array(target.box.center[:2])
+        plan, goal = plan_route(scene, robot.config.body.radius, episode.start_pose.xy, target_xy)
+        drive = drive_to_region(robot, plan, goal)
     result = score_episode(
         grid,
         target,

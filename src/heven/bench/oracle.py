@@ -5,12 +5,13 @@ other method, then calls STOP."""
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from heven.agent.runtime.follower import FollowerConfig, FollowStatus, PathFollower
-from heven.core import Robot, motion_steps
+from heven.agent.runtime.follower import CLOSE_QUARTERS, FollowerConfig, FollowStatus, PathFollower
+from heven.core import InputError, Robot, VelocityCommand, motion_steps
 from heven.core.grid import FloorGrid
 from heven.world.navigation import NavGrid
 from heven.world.scene import Scene
@@ -22,18 +23,22 @@ log = logging.getLogger(__name__)
 class OracleConfig:
     """step_limit: benchmark steps after which the drive ends unfinished. observe_every: take a
     camera frame every this many steps of motion (sensing cost, as an agent would pay it).
-    max_replans: new shortest paths allowed after the robot reports a blocked motion.
+    max_replans: new shortest paths allowed after the robot reports a blocked motion, each after
+    reversing `backoff_ticks` ticks at `backoff_speed` m/s (or until that is blocked too).
     safety_margin: m, paths are planned for a robot this much wider than it is, so that the
     follower's corner cutting and contact tolerances never touch an obstacle. goal_radius: m,
     the oracle drives to floor within this distance of the target, inside the 1.0 m success
-    radius by more than the follower's arrival tolerance."""
+    radius by more than the follower's arrival tolerance. (`plan_route` gives both up where
+    they leave no way.)"""
 
     step_limit: float = 500.0
     safety_margin: float = 0.1
     goal_radius: float = 0.8
     observe_every: float = 1.0
     max_replans: int = 20
-    follower: FollowerConfig = field(default_factory=FollowerConfig)
+    follower: FollowerConfig = CLOSE_QUARTERS
+    backoff_ticks: int = 8
+    backoff_speed: float = 0.2
 
 
 @dataclass
@@ -48,11 +53,27 @@ class Drive:
     replans: int
 
 
-def planning_grid(scene: Scene, robot_radius: float, config: OracleConfig | None = None) -> NavGrid:
-    """The ground-truth grid the oracle plans on: obstacles inflated by the robot's radius plus
-    the safety margin."""
+def plan_route(
+    scene: Scene,
+    robot_radius: float,
+    start_xy: np.ndarray,
+    target_xy: np.ndarray,
+    config: OracleConfig | None = None,
+    success_radius: float = 1.0,
+) -> tuple[NavGrid, np.ndarray]:
+    """The ground-truth grid the oracle plans on and its goal region (H, W) bool: obstacles
+    inflated by the robot's radius plus the safety margin, the goal the floor within
+    `goal_radius` of the target. Where that leaves no way from the start to the goal (a tight
+    door, a target beside a bed), the margin and then the goal's depth are given up, in that
+    order, down to the plain grid and the full success radius. InputError if even that fails."""
     cfg = config or OracleConfig()
-    return NavGrid.from_scene(scene, robot_radius=robot_radius + cfg.safety_margin)
+    for radius in (cfg.goal_radius, success_radius):
+        for margin in (cfg.safety_margin, 0.0):
+            grid = NavGrid.from_scene(scene, robot_radius=robot_radius + margin)
+            goal = grid.success_region(target_xy, radius)
+            if math.isfinite(grid.geodesic_distance(start_xy, goal)):
+                return grid, goal
+    raise InputError(f"the oracle finds no way from {tuple(np.round(start_xy, 2))} to the target")
 
 
 def drive_to_region(
@@ -79,6 +100,12 @@ def drive_to_region(
                 end_reason = "step_limit"
                 break
             replans += 1
+            for _ in range(cfg.backoff_ticks):
+                result = robot.send_command(VelocityCommand(-cfg.backoff_speed, 0.0))
+                steps += motion_steps(result.distance, result.rotation)
+                poses.append(result.pose.to_list())
+                if result.blocked:
+                    break
             follower.set_path(grid.shortest_path(robot.pose.xy, goal))
         result = robot.send_command(follower.command(robot.pose))
         follower.report(result)

@@ -34,7 +34,12 @@ import numpy as np
 from heven.agent.mapping.frontiers import Frontier, FrontierConfig, find_frontiers, select_frontier
 from heven.agent.mapping.occupancy import OccupancyConfig, OccupancyMap
 from heven.agent.mapping.rooms import RoomConfig, RoomMap, segment_rooms
-from heven.agent.runtime.follower import FollowerConfig, FollowStatus, PathFollower
+from heven.agent.runtime.follower import (
+    CLOSE_QUARTERS,
+    FollowerConfig,
+    FollowStatus,
+    PathFollower,
+)
 from heven.core import (
     InputError,
     MotionResult,
@@ -53,12 +58,6 @@ class Observer(Protocol):
     """Anything that wants every observation made during exploration."""
 
     def integrate(self, observation: Observation) -> object: ...
-
-
-# Exploration drives close by door jambs the camera saw edge-on: a shorter look-ahead and
-# turning in place from 30 degrees cut fewer corners (collisions on 3 generated homes: 34 with
-# the follower's defaults, 3 with these; same coverage, no more steps).
-EXPLORE_FOLLOWER = FollowerConfig(lookahead=0.3, turn_in_place=math.radians(30.0))
 
 
 @dataclass(frozen=True)
@@ -85,7 +84,7 @@ class ExploreConfig:
 
     occupancy: OccupancyConfig = field(default_factory=OccupancyConfig)
     frontiers: FrontierConfig = field(default_factory=FrontierConfig)
-    follower: FollowerConfig = field(default_factory=lambda: EXPLORE_FOLLOWER)
+    follower: FollowerConfig = field(default_factory=lambda: CLOSE_QUARTERS)
     rooms: RoomConfig = field(default_factory=RoomConfig)
     planning_radius: float = 0.32
     escape_radius: float = 0.6
