@@ -73,7 +73,7 @@ def test_a_category_absent_from_the_home_ends_cleanly_without_stop():
         [Seen("wallet", (3.0, 1.35))], vlm=vlm, config=SearchConfig(look_angles=(0.0,))
     )
     assert record.end_reason == "gave_up"
-    assert record.reason == "no keys found at any of the 8 places searched"
+    assert record.reason == "no keys found at any of the 8 places searched (2 passes)"
     assert len(set(planner.visited)) == 8
 
 

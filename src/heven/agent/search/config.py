@@ -23,7 +23,8 @@ class SearchConfig:
 
     strategy: one of STRATEGIES. speculative: push the best room, area and pillar as each
     pruning level resolves (else wait for the full pruning before moving). max_rounds: logical
-    prunings (the first plus re-prunings after an exhausted sub-tree).
+    prunings (the first plus re-prunings after an exhausted sub-tree). passes: searches of
+    the whole tree (a second pass looks again where the random detections missed).
 
     Verification: pillar_radius, m, how close to a pillar's key entity the robot stands to
     look at it (added to half the entity's footprint diagonal, at most `pillar_radius_max`);
@@ -47,7 +48,8 @@ class SearchConfig:
     tau_u: float = 0.1
     strategy: str = "utility"
     speculative: bool = True
-    max_rounds: int = 6
+    max_rounds: int = 12
+    passes: int = 2
     pillar_radius: float = 0.5
     pillar_radius_max: float = 1.6
     stop_radius: float = 0.7
@@ -63,8 +65,10 @@ class SearchConfig:
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
             raise InputError(f"unknown strategy {self.strategy!r} (known: {', '.join(STRATEGIES)})")
-        if self.k < 1 or self.lam < 0 or self.tau_u < 0 or self.max_rounds < 1:
-            raise InputError(f"search needs k >= 1, lam >= 0, tau_u >= 0, max_rounds >= 1: {self}")
+        if self.k < 1 or self.lam < 0 or self.tau_u < 0 or min(self.max_rounds, self.passes) < 1:
+            raise InputError(
+                f"search needs k >= 1, lam >= 0, tau_u >= 0, max_rounds and passes >= 1: {self}"
+            )
 
     @property
     def approach_radii(self) -> tuple[float, ...]:

@@ -11,8 +11,10 @@
    headings, merge the views (majority label and attributes) and verify; confirmed: STOP.
 4. While the robot moves, every camera frame's candidates go to the VLM (`watch`); a positive
    answer interrupts the drive for a close-range check of that candidate.
-5. An exhausted sub-tree: remove the visited leaves and prune again (at most `max_rounds`
-   prunings); with no leaf left the episode ends without STOP, the reason said.
+5. An exhausted sub-tree: remove the visited leaves and prune again. With no leaf left, search
+   the whole tree again (`passes`: detections are random, a second look often finds what the
+   first missed); after that, or `max_rounds` prunings, the episode ends without STOP, the
+   reason said.
 
 Every decision is written to `decisions` with its clock time.
 """
@@ -97,28 +99,32 @@ class SearchPlanner:
         parsed = yield Ask(lambda: self.vlm.parse_query(self.query), "parse_query")
         self.category = self._category(parsed)
         cfg = self.config
-        tree, previous = self.sst, {}
-        for round_ in range(1, cfg.max_rounds + 1):
-            if not tree.leaves():
-                break
-            pruned = yield from prune(tree, self.query, self.vlm, cfg.k, previous, self._on_level)
-            previous.update(pruned.scores)
-            self._note_pruning(round_, pruned)
-            traversal = Traversal(pruned, cfg, self._leaf_distance, self._node_distance)
-            choice = traversal.first()
-            while choice is not None:
-                self._note_choice(choice, pruned)
-                found = yield from self._visit(tree.node(choice.leaf))
-                if found:
-                    return PlanResult("stop", f"{self.category} confirmed at close range")
-                traversal.visit(choice.leaf)
-                self.visited.append(choice.leaf)
-                choice = traversal.next(choice.leaf)
-            tree = tree.remove_leaves(traversal.visited)
+        previous: dict[str, float] = {}
+        rounds = 0
+        for pass_ in range(1, cfg.passes + 1):
+            if pass_ > 1:
+                self._note("go", f"every place searched once: pass {pass_} over the whole tree")
+            tree = self.sst
+            while tree.leaves() and rounds < cfg.max_rounds:
+                rounds += 1
+                pruned = yield from prune(
+                    tree, self.query, self.vlm, cfg.k, previous, self._on_level
+                )
+                previous.update(pruned.scores)
+                self._note_pruning(rounds, pruned)
+                traversal = Traversal(pruned, cfg, self._leaf_distance, self._node_distance)
+                choice = traversal.first()
+                while choice is not None:
+                    self._note_choice(choice, pruned)
+                    if (yield from self._visit(tree.node(choice.leaf))):
+                        return PlanResult("stop", f"{self.category} confirmed at close range")
+                    traversal.visit(choice.leaf)
+                    self.visited.append(choice.leaf)
+                    choice = traversal.next(choice.leaf)
+                tree = tree.remove_leaves(traversal.visited)
         searched = len(set(self.visited))
         reason = f"no {self.category} found at any of the {searched} places searched"
-        if tree.leaves():
-            reason += f" in {cfg.max_rounds} prunings"
+        reason += f" ({rounds} prunings)" if rounds >= cfg.max_rounds else f" ({cfg.passes} passes)"
         self._note("give_up", reason)
         return PlanResult("gave_up", reason)
 
@@ -182,9 +188,7 @@ class SearchPlanner:
                     if (yield from self._close_check(sighting, what)):
                         return True
                     yield Mark("verifying")
-                else:
-                    self._rejected.append(sighting.xy)
-                rejected += 1
+                rejected += 1  # a view from afar rejects for this look only
         detail = f" ({rejected} candidates rejected)" if rejected else ""
         self._note("verify", f"{what}: no {self.category}{detail}")
         yield Mark("searching")
