@@ -8,7 +8,6 @@ construction), the query, and the observations of the simulated robot.
 
 from __future__ import annotations
 
-import math
 import zlib
 from dataclasses import dataclass, field
 
@@ -20,8 +19,8 @@ from heven.bench.episodes import Episode, target_and_distractors
 from heven.bench.memory import SceneMemory
 from heven.bench.methods import Method
 from heven.bench.metrics import MetricsConfig, SearchTime, score_episode
-from heven.bench.oracle import Drive, OracleConfig, drive_to_region, planning_grid
-from heven.core import VLM, InputError
+from heven.bench.oracle import OracleConfig, drive_to_region, plan_route
+from heven.core import VLM
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.navigation import NavGrid
 from heven.world.robot import SimRobot
@@ -114,7 +113,15 @@ def run_episode(
     detector = SimulatedDetector(scene, DetectorConfig(seed=detector_seed(seed, episode.id)))
     with SimRobot(scene, start=episode.start_pose, detector=detector) as robot:
         if method.kind == "oracle":
-            drive = _oracle_drive(scene, robot, np.array(target.box.center[:2]), cfg)
+            grid, goal = plan_route(
+                scene,
+                robot.config.body.radius,
+                robot.pose.xy,
+                np.array(target.box.center[:2]),
+                cfg.oracle,
+                cfg.metrics.success_radius,
+            )
+            drive = drive_to_region(robot, grid, goal, cfg.oracle)
             times = SearchTime(drive.moving_seconds, drive.moving_seconds)
             run = AgentRun(drive.trajectory, drive.end_reason, "", times)
         else:
@@ -144,30 +151,6 @@ def run_episode(
         "idle_fraction": run.idle_fraction,
     }
     return EpisodeRun(rounded(row), run.trajectory, run.decisions)
-
-
-def _oracle_drive(
-    scene: Scene, robot: SimRobot, target_xy: np.ndarray, config: EpisodeConfig
-) -> Drive:
-    """The oracle's drive on its margin grid into its goal radius; where that has no path
-    (the start inside the margin, or no floor that close to the target), on the plain
-    navigation grid, then into the whole success radius."""
-    radius, oracle = robot.config.body.radius, config.oracle
-    margin, plain = (
-        planning_grid(scene, radius, oracle),
-        NavGrid.from_scene(scene, robot_radius=radius),
-    )
-    attempts = (
-        (margin, oracle.goal_radius),
-        (plain, oracle.goal_radius),
-        (plain, config.metrics.success_radius),
-    )
-    for grid, goal_radius in attempts:
-        goal = grid.success_region(target_xy, goal_radius)
-        if not goal.any() or not math.isfinite(grid.geodesic_distance(robot.pose.xy, goal)):
-            continue
-        return drive_to_region(robot, grid, goal, oracle)
-    raise InputError(f"scene {scene.id}: the oracle finds no path to the target")
 
 
 def rounded(value):
