@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 from scipy import ndimage
@@ -39,6 +39,7 @@ from heven.world.generation.populate import (
     place_targets,
     target_drafts,
 )
+from heven.world.physics import settle
 from heven.world.scene import Scene, parse_scene
 
 GENERATOR_VERSION = "1.0"
@@ -295,42 +296,79 @@ def _multi_room_plan(
     return plan
 
 
+def _furniture_and_slots(
+    skeleton: dict,
+    pieces: list[PlacedPiece],
+    room_ids: list[str],
+    room_types: dict[str, str],
+    cat: AssetCatalogue,
+    cfg: PlacementConfig,
+) -> tuple[list[dict], list]:
+    """Furniture records of the pieces that keep every room reachable, and the surface slots
+    that small objects may take (within the robot's reach)."""
+    pieces, reach = _repair(skeleton, pieces, room_ids, cat, cfg)
+    furniture = _furniture_records(pieces, room_ids, cat)
+    return furniture, make_slots(furniture, room_types, cat, cfg, reach)
+
+
+def _body(
+    skeleton: dict,
+    furniture: list[dict],
+    targets: list[PlacedObject],
+    clutter_rng: np.random.Generator,
+    cat: AssetCatalogue,
+    slots: list,
+    cfg: PlacementConfig,
+) -> dict:
+    """The scene's elements: structure, furniture, the placed targets and (if configured)
+    clutter on the remaining slots."""
+    placed = targets + (place_clutter(clutter_rng, cat, slots, cfg) if cfg.clutter else [])
+    return {**skeleton, "furniture": furniture, "objects": [object_record(p) for p in placed]}
+
+
+def _first_success(
+    attempt: Callable[[], tuple[dict, dict]], attempts: int, what: str
+) -> tuple[dict, dict]:
+    """The (body, meta) of the first `attempt()` that raises no LayoutError or PlacementError,
+    out of at most `attempts`; meta records how many it took."""
+    last_error: Exception | None = None
+    for number in range(1, attempts + 1):
+        try:
+            body, meta = attempt()
+        except (LayoutError, PlacementError) as err:
+            last_error = err
+            continue
+        return body, {**meta, "attempts": number}
+    raise GenerationError(f"no {what} scene after {attempts} attempts: {last_error}")
+
+
 def _multi_room(
     seed: int, index: int, cfg: MultiRoomConfig, cat: AssetCatalogue
 ) -> tuple[dict, dict]:
     plan_rng, furniture_rng, object_rng, clutter_rng = _streams(seed, index, 4)
-    last_error: Exception | None = None
-    for attempt in range(cfg.max_attempts):
-        try:
-            plan = _multi_room_plan(plan_rng, cfg, cat)
-            room_ids = _room_ids(plan.types)
-            skeleton = _structure(plan, room_ids, cfg)
-            pieces: list[PlacedPiece] = []
-            for i, room in enumerate(plan.rooms):
-                doors = [d for d in plan.doors if i in (d.a, d.b)]
-                entries = cat.room_spec(plan.types[i])["furniture"]
-                pieces += furnish_room(furniture_rng, cat, room, i, entries, doors, cfg)
-            pieces, reach = _repair(skeleton, pieces, room_ids, cat, cfg)
-            furniture = _furniture_records(pieces, room_ids, cat)
-            room_types = {room_ids[i]: plan.types[i] for i in range(len(room_ids))}
-            slots = make_slots(furniture, room_types, cat, cfg, reach)
-            counts = {c: cfg.instances_per_category for c in TARGET_CATEGORIES}
-            drafts = target_drafts(object_rng, cat, counts)
-            placed: list[PlacedObject] = place_targets(object_rng, cat, slots, drafts, cfg)
-            if cfg.clutter:
-                placed += place_clutter(clutter_rng, cat, slots, cfg)
-        except (LayoutError, PlacementError) as err:
-            last_error = err
-            continue
-        body = {**skeleton, "furniture": furniture, "objects": [object_record(p) for p in placed]}
+
+    def attempt() -> tuple[dict, dict]:
+        plan = _multi_room_plan(plan_rng, cfg, cat)
+        room_ids = _room_ids(plan.types)
+        skeleton = _structure(plan, room_ids, cfg)
+        pieces: list[PlacedPiece] = []
+        for i, room in enumerate(plan.rooms):
+            doors = [d for d in plan.doors if i in (d.a, d.b)]
+            entries = cat.room_spec(plan.types[i])["furniture"]
+            pieces += furnish_room(furniture_rng, cat, room, i, entries, doors, cfg)
+        room_types = {room_ids[i]: plan.types[i] for i in range(len(room_ids))}
+        furniture, slots = _furniture_and_slots(skeleton, pieces, room_ids, room_types, cat, cfg)
+        counts = {c: cfg.instances_per_category for c in TARGET_CATEGORIES}
+        drafts = target_drafts(object_rng, cat, counts)
+        placed: list[PlacedObject] = place_targets(object_rng, cat, slots, drafts, cfg)
         meta = {
             "layout": plan.kind,
             "entry_room": room_ids[plan.entry],
             "extent": [_r(plan.outline.width), _r(plan.outline.height)],
-            "attempts": attempt + 1,
         }
-        return body, meta
-    raise GenerationError(f"no multi-room scene after {cfg.max_attempts} attempts: {last_error}")
+        return _body(skeleton, furniture, placed, clutter_rng, cat, slots, cfg), meta
+
+    return _first_success(attempt, cfg.max_attempts, "multi-room")
 
 
 # ----------------------------------------------------------------------------- single-room
@@ -354,33 +392,24 @@ def _single_room(
         target = round(float(param_rng.uniform(*cfg.spatial_entropy_range)), 4)
     spec = cat.data["single_room"]
     room_type = spec.get("type", "living_room")
-    last_error: Exception | None = None
-    for attempt in range(cfg.max_attempts):
-        try:
-            width = round(float(plan_rng.uniform(*cfg.room_width)), 3)
-            depth = round(float(plan_rng.uniform(*cfg.room_depth)), 3)
-            room = Rect(0.0, 0.0, width, depth)
-            plan = FloorPlan((room,), (room_type,), (), 0, room, "single-room")
-            room_ids = _room_ids(plan.types)
-            skeleton = _structure(plan, room_ids, cfg)
-            pieces = furnish_room(furniture_rng, cat, room, 0, spec["furniture"], [], cfg)
-            pieces, reach = _repair(skeleton, pieces, room_ids, cat, cfg)
-            furniture = _furniture_records(pieces, room_ids, cat)
-            slots = make_slots(furniture, {room_ids[0]: room_type}, cat, cfg, reach)
-            drafts = target_drafts(object_rng, cat, _target_counts(object_count))
-            grid = make_grid(0.0, 0.0, width, depth, cfg.entropy_cell)
-            placed, m_cells = place_by_entropy(object_rng, slots, drafts, grid, target, cfg)
-            if cfg.clutter:
-                placed += place_clutter(clutter_rng, cat, slots, cfg)
-        except (LayoutError, PlacementError) as err:
-            last_error = err
-            continue
-        body = {**skeleton, "furniture": furniture, "objects": [object_record(p) for p in placed]}
+
+    def attempt() -> tuple[dict, dict]:
+        width = round(float(plan_rng.uniform(*cfg.room_width)), 3)
+        depth = round(float(plan_rng.uniform(*cfg.room_depth)), 3)
+        room = Rect(0.0, 0.0, width, depth)
+        plan = FloorPlan((room,), (room_type,), (), 0, room, "single-room")
+        room_ids = _room_ids(plan.types)
+        skeleton = _structure(plan, room_ids, cfg)
+        pieces = furnish_room(furniture_rng, cat, room, 0, spec["furniture"], [], cfg)
+        room_types = {room_ids[0]: room_type}
+        furniture, slots = _furniture_and_slots(skeleton, pieces, room_ids, room_types, cat, cfg)
+        drafts = target_drafts(object_rng, cat, _target_counts(object_count))
+        grid = make_grid(0.0, 0.0, width, depth, cfg.entropy_cell)
+        placed, m_cells = place_by_entropy(object_rng, slots, drafts, grid, target, cfg)
         meta = {
             "layout": plan.kind,
             "entry_room": room_ids[0],
             "extent": [width, depth],
-            "attempts": attempt + 1,
             "object_count": object_count,
             "spatial_entropy": {
                 "target": target,
@@ -388,8 +417,9 @@ def _single_room(
                 "support_cells": m_cells,
             },
         }
-        return body, meta
-    raise GenerationError(f"no single-room scene after {cfg.max_attempts} attempts: {last_error}")
+        return _body(skeleton, furniture, placed, clutter_rng, cat, slots, cfg), meta
+
+    return _first_success(attempt, cfg.max_attempts, "single-room")
 
 
 def _entropy_record(scene: Scene, meta: dict, cfg: SingleRoomConfig) -> dict:
@@ -406,12 +436,9 @@ def _entropy_record(scene: Scene, meta: dict, cfg: SingleRoomConfig) -> dict:
 # ----------------------------------------------------------------------------- public API
 
 
-def _settle(scene: Scene) -> tuple[Scene, bool, list[str]]:
-    """`heven.world.physics.settle` if importable; poses rounded to 0.1 mm either way."""
-    try:
-        from heven.world.physics import settle
-    except ImportError:  # pragma: no cover - physics is part of the package
-        return scene, False, []
+def _settle(scene: Scene) -> tuple[Scene, list[str]]:
+    """The scene with its objects dropped in MuJoCo (`heven.world.physics.settle`), poses
+    rounded to 0.1 mm, and the objects that had to be put back."""
     result = settle(scene)
     objects = [
         o.model_copy(
@@ -424,7 +451,7 @@ def _settle(scene: Scene) -> tuple[Scene, bool, list[str]]:
         for o in result.scene.objects
     ]
     issues = [f"{i.object_id}: {i.reason}" for i in result.issues]
-    return result.scene.model_copy(update={"objects": objects}), True, issues
+    return result.scene.model_copy(update={"objects": objects}), issues
 
 
 def _check_args(suite: str, seed: int, config: object | None) -> PlacementConfig:
@@ -470,10 +497,10 @@ def generate_scene(
         **extra,
     }
     scene = parse_scene({"id": f"{suite}-s{seed}-{index:04d}", "meta": meta, **body})
-    settled, issues = False, []
+    issues: list[str] = []
     if cfg.settle:
-        scene, settled, issues = _settle(scene)
-    meta = {**scene.meta, "settled": settled, "settle_issues": issues}
+        scene, issues = _settle(scene)
+    meta = {**scene.meta, "settled": cfg.settle, "settle_issues": issues}
     if suite == "single-room":
         meta["spatial_entropy"] = _entropy_record(scene, meta, cfg)  # type: ignore[arg-type]
     return scene.model_copy(update={"meta": meta})
