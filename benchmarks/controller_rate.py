@@ -17,8 +17,8 @@ import json
 import numpy as np
 
 from heven.agent.runtime import Arrive, GoTo, PlanResult, RuntimeConfig, Send, ThreadedEpisode
-from heven.bench.oracle import planning_grid
 from heven.world.generation import generate_scenes
+from heven.world.navigation import NavGrid
 from heven.world.robot import SimRobot, sample_free_pose
 
 
@@ -51,7 +51,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     with SimRobot(scene) as robot:
         robot.teleport(sample_free_pose(robot, rng))
-        grid = planning_grid(scene, robot.config.body.radius)
+        grid = NavGrid.from_scene(scene, robot_radius=robot.config.body.radius + 0.1)
         points = [sample_free_pose(robot, rng).xy for _ in range(args.targets)]
         config = RuntimeConfig()
         episode = ThreadedEpisode(robot, Tour(points), grid, config)
