@@ -81,3 +81,21 @@ def test_summary_fractions_and_idle_time_over_the_episodes():
     text = report_markdown(summary)
     assert "| heven | 2 | 50.0 | 0.250 | 0.00 | 100 | 0.0 | 100.0 | 5.0 | 1000 | 10.0 |" in text
     assert "| heven | 0 | - |" in text  # no medium object episode
+
+
+@pytest.mark.slow
+def test_heven_end_to_end_twice_gives_identical_results(scenes, tmp_path):
+    """Memory construction, the search on the virtual clock and scoring, in the two-room home;
+    the second run reuses the first's memory cache and must write the same results."""
+    import shutil
+
+    first, second = tmp_path / "a", tmp_path / "b"
+    summary = bench_run.run_bench(scenes, first, "heven,oracle", per_scene=2, seed=0)
+    shutil.copytree(first / "cache", second / "cache")
+    bench_run.run_bench(scenes, second, "heven,oracle", per_scene=2, seed=0)
+    assert (first / "results.jsonl").read_text() == (second / "results.jsonl").read_text()
+    heven = summary["methods"]["heven"]
+    assert heven["episodes"] == 2 and heven["tokens"] > 0
+    rows = bench_run.read_results(first / "results.jsonl")
+    assert {r["end_reason"] for r in rows} <= {"stop", "gave_up", "step_limit"}
+    assert "| heven | 2 |" in (first / "report.md").read_text()
