@@ -109,13 +109,15 @@ def _scenes_validate(args: argparse.Namespace) -> int:
     from heven.world.validate import validate_scene
 
     results = {str(path): validate_scene(load_scene(path)) for path in args.scenes}
+    shown = [(path, p) for path, problems in results.items() for p in problems]
     lines = [
         f"{path}: {p.severity}: {p.check}: {p.element}: {p.message}"
-        for path, problems in results.items()
-        for p in problems
+        for path, p in shown
+        if p.severity != "info"
     ]
     bad = [path for path, problems in results.items() if any(p.is_error for p in problems)]
-    lines.append(f"{len(results) - len(bad)} of {len(results)} scenes valid")
+    warnings = sum(p.severity == "warning" for _, p in shown)
+    lines.append(f"{len(results) - len(bad)} of {len(results)} scenes valid ({warnings} warnings)")
     payload = {
         "scenes": {path: [p.to_dict() for p in problems] for path, problems in results.items()},
         "valid": len(results) - len(bad),

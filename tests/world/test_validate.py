@@ -99,6 +99,21 @@ def test_overlapping_furniture_is_reported_stacked_is_not(two_rooms_data):
     assert not any(c == "furniture_overlap" for c, _ in errors(parse_scene(two_rooms_data)))
 
 
+def test_an_imported_house_keeps_its_own_geometry_as_warnings(two_rooms_data):
+    lamp = {
+        "id": "lamp",
+        "category": "floor_lamp",
+        "box": {"center": [2.7, 1.5, 0.8], "size": [0.3, 0.3, 1.6]},
+    }
+    two_rooms_data["furniture"].append(lamp)
+    two_rooms_data["walls"].append({"id": "plug", "a": [4, 1], "b": [4, 2], "thickness": 0.1})
+    two_rooms_data["meta"] = {"source": "procthor"}
+    problems = validate_scene(parse_scene(two_rooms_data))
+    severities = {(p.check, p.element): p.severity for p in problems}
+    assert severities[("furniture_overlap", "table")] == "warning"
+    assert severities[("reachability", "living")] == "error"  # structure stays strict
+
+
 def test_a_room_cut_off_by_a_wall_is_unreachable(two_rooms_data):
     two_rooms_data["walls"].append({"id": "plug", "a": [4, 1], "b": [4, 2], "thickness": 0.1})
     assert errors(parse_scene(two_rooms_data)) == [("reachability", "living")]

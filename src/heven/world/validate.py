@@ -17,10 +17,15 @@ scene). Checks, in order:
 - target_instances: a generated scene (meta "suite" multi-room or single-room) holds
   `instances_per_target` instances of each target category, with distinct attribute sets.
   Other scenes (imported houses) are exempt; that is reported as an "info" problem.
+
+In an imported house (meta "source" "procthor") the physical checks (support, object_overlap,
+furniture_overlap) report "warning"s: its geometry is the source's (a chair tucked under a
+desk, a TV wider than its stand), usable as it is. The structural checks stay errors.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections import Counter, defaultdict
 from dataclasses import asdict, dataclass
@@ -34,6 +39,7 @@ from heven.world.navigation import NavGrid, NavGridConfig
 from heven.world.scene import Furniture, Scene, SmallObject
 
 GENERATED_SUITES = ("multi-room", "single-room")
+IMPORTED_SOURCES = ("procthor",)  # meta "source" of scenes made by heven.world.importers
 
 
 @dataclass(frozen=True)
@@ -59,12 +65,12 @@ class ValidationConfig:
 @dataclass(frozen=True)
 class Problem:
     """One failed check: the check's name, the offending element's id and what is wrong.
-    severity "info" marks a note that does not make the scene invalid."""
+    severity "warning" and "info" mark problems that do not make the scene invalid."""
 
     check: str
     element: str
     message: str
-    severity: Literal["error", "info"] = "error"
+    severity: Literal["error", "warning", "info"] = "error"
 
     @property
     def is_error(self) -> bool:
@@ -77,12 +83,19 @@ class Problem:
 def validate_scene(scene: Scene, config: ValidationConfig | None = None) -> list[Problem]:
     """Every problem of `scene`, in the order of the checks (see the module docstring)."""
     cfg = config or ValidationConfig()
-    return [
-        *_unique_ids(scene),
-        *_references(scene),
+    physical = [
         *_supports(scene, cfg),
         *_object_overlaps(scene, cfg),
         *_furniture_overlaps(scene, cfg),
+    ]
+    if scene.meta.get("source") in IMPORTED_SOURCES:
+        # An imported house's own geometry (a chair tucked under a desk, a TV wider than its
+        # stand) is reported, but it is the house's, not a broken promise of ours.
+        physical = [dataclasses.replace(p, severity="warning") for p in physical]
+    return [
+        *_unique_ids(scene),
+        *_references(scene),
+        *physical,
         *_reachability(scene, cfg),
         *_target_instances(scene, cfg),
     ]
