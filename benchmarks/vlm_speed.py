@@ -2,6 +2,8 @@
 
 Cold: 20 candidates whose texts the embedder has never seen (every phrase is embedded).
 Warm: the same candidates again (phrases cached, as the SST's node texts are across calls).
+Household: 20 pillar texts of furniture and everyday objects, first seen by this process, as
+an SST's pillars are (their names are mostly in the vocabulary shipped with the model).
 Usage: .venv/bin/python benchmarks/vlm_speed.py  (HF_HUB_OFFLINE=1 makes no difference:
 nothing is downloaded)
 """
@@ -25,6 +27,22 @@ def candidates(run: int) -> list[Candidate]:
     ]
 
 
+FURNITURE = ("side table", "dresser", "desk", "counter", "shelving unit", "coffee table", "bed")
+THINGS = ("remote control", "vase", "book", "cup", "lamp", "bowl", "plant", "laptop", "box")
+
+
+def household(run: int) -> list[Candidate]:
+    """20 pillar texts "<furniture>: <thing>, <thing>", a different mix for each run."""
+    return [
+        Candidate(
+            f"h{i}",
+            f"{FURNITURE[(i + run) % len(FURNITURE)]}: {THINGS[(i * 2 + run) % len(THINGS)]}, "
+            f"{THINGS[(i * 3 + 2 * run + 1) % len(THINGS)]}",
+        )
+        for i in range(20)
+    ]
+
+
 def main() -> None:
     started = time.perf_counter()
     vlm = ChatVLM(OfflineBackend())
@@ -32,6 +50,9 @@ def main() -> None:
     started = time.perf_counter()
     vlm.parse_query("warm up the tokenizer")  # loads the o200k encoding for token counts
     first_call = time.perf_counter() - started
+    started = time.perf_counter()
+    vlm.score("find my keys", household(0))
+    first_household = time.perf_counter() - started
     cold, warm = [], []
     for run in range(REPEATS):
         batch = candidates(run)
@@ -44,6 +65,7 @@ def main() -> None:
     print(f"model load {load:.2f} s; first call (loads the o200k encoding) {first_call:.2f} s")
     print(f"score 20 candidates, cold: median {statistics.median(cold) * 1e3:.0f} ms")
     print(f"score 20 candidates, warm: median {statistics.median(warm) * 1e3:.1f} ms")
+    print(f"score 20 household pillars, first seen: {first_household * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":
