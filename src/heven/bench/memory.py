@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from heven.agent.mapping.explore import ExploreConfig
+from heven.agent.mapping.occupancy import OccupancyMap
 from heven.agent.sst import SST, SSTConfig, build_sst
 from heven.bench.explore_run import explore_scene, load_exploration, save_exploration
 from heven.core import VLM
@@ -38,6 +39,11 @@ class SceneMemory:
 
     grid: FloorGrid
     ssts: dict[int, SST]
+
+
+def search_grid(occupancy: OccupancyMap) -> FloorGrid:
+    """The floor grid the search plans on: the explored map with SEARCH_CLEARANCE."""
+    return occupancy.to_floor_grid(SEARCH_CLEARANCE)
 
 
 def scene_memory(
@@ -66,4 +72,4 @@ def scene_memory(
         sst = build_sst(loaded.object_map, loaded.grid, loaded.rooms, vlm, SSTConfig(depth=depth))
         sst.save(path)
         ssts[depth] = sst
-    return SceneMemory(loaded.occupancy.to_floor_grid(SEARCH_CLEARANCE), ssts)
+    return SceneMemory(search_grid(loaded.occupancy), ssts)

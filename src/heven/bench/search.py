@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from heven.agent.sst import SST
-from heven.bench.memory import scene_memory
+from heven.bench.explore_run import load_exploration
+from heven.bench.memory import SceneMemory, scene_memory, search_grid
 from heven.bench.methods import resolve_methods
 from heven.bench.metrics import score_episode
 from heven.bench.runner import EpisodeConfig, run_search
@@ -48,14 +49,17 @@ def search_scene(
     query: str,
     out: str | os.PathLike,
     *,
+    sst: str | os.PathLike | None = None,
     method: str = "heven",
     vlm: str = "offline",
     vlm_config: VLMConfig | None = None,
     seed: int = 0,
 ) -> dict:
-    """Search `query` in the scene file; writes `<out>/search.png` and caches the memory in
-    `<out>/cache`. Returns the episode record: query, method, start, end, metrics (None when
-    the query names no instance of the scene), time split, VLM cost, decisions, png."""
+    """Search `query` in the scene file; writes `<out>/search.png`. The memory: `sst`, an
+    SST file in a memory folder (`<cache>/<scene>/sst-L<depth>.json` beside its exploration,
+    as `heven bench` writes them), or else built and cached in `<out>/cache`. Returns the
+    episode record: query, method, start, end, metrics (None when the query names no
+    instance of the scene), time split, VLM cost, decisions, png."""
     chosen = resolve_methods(method)[0]
     if chosen.kind == "oracle":
         raise InputError("heven search runs a search method, not the oracle")
@@ -63,9 +67,11 @@ def search_scene(
         raise InputError("the query must be a non-empty string")
     scene, out = load_scene(scene_path), Path(out)
     vlm_config = vlm_config or VLMConfig()
-    memory = scene_memory(
-        scene, out / "cache", seed, make_vlm(vlm, vlm_config), (chosen.sst_depth,)
-    )
+    if sst is not None:
+        memory = memory_from_sst(sst, chosen.sst_depth)
+    else:
+        vlm_for_captions = make_vlm(vlm, vlm_config)
+        memory = scene_memory(scene, out / "cache", seed, vlm_for_captions, (chosen.sst_depth,))
     detector = SimulatedDetector(scene, DetectorConfig(seed=seed))
     with SimRobot(scene, detector=detector) as robot:
         robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
@@ -110,6 +116,19 @@ def search_scene(
         "decisions": run.decisions,
         "png": str(png),
     }
+
+
+def memory_from_sst(path: str | os.PathLike, depth: int) -> SceneMemory:
+    """The memory of an SST file that sits in a memory folder beside its exploration (the
+    agent's floor grid); InputError if the exploration is missing or the depth differs."""
+    path = Path(path)
+    if not (path.parent / "exploration.json").exists():
+        raise InputError(f"{path}: no exploration.json beside it (the agent's map is needed)")
+    tree = SST.load(path)
+    if tree.depth != depth:
+        raise InputError(f"{path}: an L{tree.depth} SST, the method needs L{depth}")
+    grid = search_grid(load_exploration(path.parent).occupancy)
+    return SceneMemory(grid, {depth: tree})
 
 
 def format_search(record: dict) -> str:
