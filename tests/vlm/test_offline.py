@@ -1,6 +1,8 @@
 """The offline VLM: query parsing, recall, priors, verification, captions, accounting."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -143,7 +145,16 @@ def test_offline_answers_are_valid_json_of_the_schema(offline_backend):
     assert json.loads(offline_backend.complete(request, 10.0).text) == {"caption": "bed"}
 
 
-def test_the_offline_model_needs_no_torch(offline_backend):
-    import sys
-
-    assert "torch" not in sys.modules
+def test_the_offline_model_needs_no_torch():
+    """In a fresh interpreter (another test may have imported torch here): loading and using
+    the offline VLM imports no torch."""
+    probe = (
+        "import sys\n"
+        "from heven.core import Candidate\n"
+        "from heven.vlm.config import VLMConfig\n"
+        "from heven.vlm.factory import make_vlm\n"
+        "make_vlm('offline', VLMConfig()).score('keys', [Candidate('a', 'side table: bowl')])\n"
+        "print('torch' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
