@@ -30,9 +30,9 @@ from heven.bench.memory import SceneMemory, scene_memory
 from heven.bench.methods import Method, resolve_methods
 from heven.bench.progress import progress
 from heven.bench.report import report_markdown, summarize
-from heven.bench.runner import run_episode
+from heven.bench.runner import failed_episode, run_episode
 from heven.bench.scenes import scene_paths
-from heven.core import InputError
+from heven.core import HevenError, InputError
 from heven.core.io import write_bytes_atomic, write_json_atomic
 from heven.vlm import VLMConfig, make_vlm
 from heven.world.scene import Scene, load_scene
@@ -83,13 +83,18 @@ def build_memory(job: BenchJob, scene_id: str) -> str:
 
 
 def run_task(job: BenchJob, episode: Episode, method: Method) -> dict:
-    """Run one (episode, method) pair; its results row."""
+    """Run one (episode, method) pair; its results row (an "error" row, logged, when the
+    episode cannot run, so that one bad episode does not stop the bench)."""
     scene = _scene(job, episode.scene_id)
-    if method.kind == "oracle":
-        return run_episode(scene, episode, method, None, None, job.seed).row
-    memory = _memory(job, episode.scene_id)
-    vlm = make_vlm(job.vlm, job.vlm_config)
-    return run_episode(scene, episode, method, memory, vlm, job.seed).row
+    try:
+        if method.kind == "oracle":
+            return run_episode(scene, episode, method, None, None, job.seed).row
+        memory = _memory(job, episode.scene_id)
+        vlm = make_vlm(job.vlm, job.vlm_config)
+        return run_episode(scene, episode, method, memory, vlm, job.seed).row
+    except HevenError as error:
+        log.error("episode %s (%s) could not run: %s", episode.id, method.name, error)
+        return failed_episode(scene, episode, method, f"could not run: {error}").row
 
 
 def read_results(path: Path) -> list[dict]:

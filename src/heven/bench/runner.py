@@ -97,6 +97,36 @@ def run_search(
     )
 
 
+def failed_episode(
+    scene: Scene, episode: Episode, method: Method, reason: str, config: EpisodeConfig | None = None
+) -> EpisodeRun:
+    """The row of an episode that could not run (e.g. its start collides in the simulator):
+    scored as an "error" that never left the start."""
+    cfg = config or EpisodeConfig()
+    target, distractors = target_and_distractors(scene, episode)
+    trajectory = np.array([episode.start])
+    result = score_episode(
+        NavGrid.from_scene(scene),
+        target,
+        distractors,
+        trajectory,
+        "error",
+        episode_id=episode.id,
+        shortest_path=episode.shortest_path,
+        config=cfg.metrics,
+    )
+    row = {
+        "episode": episode.id,
+        "scene": scene.id,
+        "method": method.name,
+        **result.to_dict(),
+        "reason": reason,
+        "vlm_calls": 0,
+        "idle_fraction": 0.0,
+    }
+    return EpisodeRun(rounded(row), trajectory)
+
+
 def run_episode(
     scene: Scene,
     episode: Episode,
