@@ -119,3 +119,39 @@ def test_explore_then_eval_perception_then_sst(capsys, tmp_path):
     assert code == 0 and stats["pillars"] == built["pillars"] and stats["size_mb"] < 1.0
     code, text, _ = run(capsys, "sst", "show", str(sst))
     assert code == 0 and text.count("pillar:") == built["pillars"]
+
+
+def test_bench_oracle_json_summary_has_the_documented_shape(capsys, tmp_path):
+    scenes = tmp_path / "scenes"
+    run(capsys, "scenes", "generate", "--suite", "single-room", "--out", str(scenes))
+    out = tmp_path / "bench"
+    argv = ["bench", "--scenes", str(scenes), "--methods", "oracle", "--per-scene", "2"]
+    code, text, _ = run(capsys, *argv, "--out", str(out), "--json")
+    oracle = json.loads(text)["methods"]["oracle"]
+    assert code == 0 and oracle["episodes"] == 2
+    keys = {"sr", "spl", "d2g", "steps", "ce", "search_time_s", "idle_fraction", "tokens", "vlm_s"}
+    assert keys <= set(oracle) and set(oracle["by_size"]) <= {"large", "medium", "small"}
+    assert 0.0 <= oracle["sr"] <= 1.0 and oracle["tokens"] == 0
+    assert (out / "results.jsonl").exists() and (out / "report.md").exists()
+
+
+@pytest.mark.slow
+def test_search_prints_decisions_and_metrics(capsys, tmp_path):
+    run(
+        capsys,
+        "scenes",
+        "generate",
+        "--suite",
+        "single-room",
+        "--seed",
+        "2",
+        "--out",
+        str(tmp_path),
+    )
+    scene = next(tmp_path.glob("*.json"))
+    out = tmp_path / "search"
+    code, text, _ = run(capsys, "search", str(scene), "--query", "find my keys", "--out", str(out))
+    assert code == 0 and "target: keys" in text and "metrics:" in text
+    assert (out / "search.png").exists()
+    code, _, err = run(capsys, "search", str(scene), "--query", "  ", "--out", str(out))
+    assert code == 2 and "query" in err

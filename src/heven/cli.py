@@ -214,6 +214,52 @@ def _sst_stats(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- search and bench --------------------------------------------------------------------
+
+
+def _vlm_config(path: Path | None):
+    from heven.vlm.config import VLMConfig, load_vlm_config
+
+    return load_vlm_config(path) if path else VLMConfig()
+
+
+def _search(args: argparse.Namespace) -> int:
+    from heven.bench.search import format_search, search_scene
+
+    record = search_scene(
+        args.scene,
+        args.query,
+        args.out,
+        sst=args.sst,
+        method=args.method,
+        vlm=args.vlm,
+        vlm_config=_vlm_config(args.vlm_config),
+        seed=args.seed,
+    )
+    _emit(args, record, format_search(record))
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from heven.bench.report import report_markdown
+    from heven.bench.run import run_bench
+
+    summary = run_bench(
+        args.scenes,
+        args.out,
+        args.methods,
+        episodes=args.episodes,
+        per_scene=args.per_scene,
+        seed=args.seed,
+        vlm=args.vlm,
+        vlm_config=_vlm_config(args.vlm_config),
+        limit=args.limit,
+        workers=args.workers,
+    )
+    _emit(args, summary, report_markdown(summary))
+    return 0
+
+
 # --- vlm ---------------------------------------------------------------------------------
 
 
@@ -344,6 +390,27 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--png", type=Path)
     stats = _add(sst_cmds, "stats", _sst_stats, "counts and size of an SST")
     stats.add_argument("sst", type=Path)
+
+    search = _add(commands, "search", _search, "find an object in a home: memory, then search")
+    search.add_argument("scene", type=Path)
+    search.add_argument("--query", required=True, help='e.g. "find my red leather wallet"')
+    search.add_argument("--sst", type=Path, help="an SST built by heven bench or heven sst build")
+    search.add_argument("--method", default="heven", help="heven, heven-blocking, heven-L0, ...")
+    search.add_argument("--out", type=Path, default=Path("search-out"))
+    search.add_argument("--seed", type=_non_negative_int, default=0)
+
+    bench = _add(commands, "bench", _bench, "run methods over episodes and tabulate the metrics")
+    bench.add_argument("--scenes", required=True, type=Path, help="folder of scene files")
+    bench.add_argument("--episodes", type=Path, help="episodes JSONL (else drawn per scene)")
+    bench.add_argument("--per-scene", type=_positive_int, default=3)
+    bench.add_argument("--seed", type=_non_negative_int, default=0)
+    bench.add_argument("--methods", default="heven,oracle", help="comma-separated method names")
+    bench.add_argument("--limit", type=_positive_int, default=None, help="at most N episodes")
+    bench.add_argument("--workers", type=_positive_int, default=1, help="processes in parallel")
+    bench.add_argument("--out", required=True, type=Path)
+    for command in (search, bench):
+        command.add_argument("--vlm", default="offline", help="offline, openai, replay or faulty")
+        command.add_argument("--vlm-config", type=Path, help="VLM config TOML (docs/vlm.md)")
 
     vlm = commands.add_parser("vlm", help="ask the VLM directly: score, verify, caption")
     vlm_cmds = vlm.add_subparsers(dest="vlm_command", required=True, metavar="ACTION")
