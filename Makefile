@@ -15,8 +15,12 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	touch $(STAMP)
 
+# Two generated homes: the oracle's shortest-path drive with its metrics and a picture, then a
+# small bench of HEVEN (offline VLM) against the oracle over four episodes.
 demo: install
-	MUJOCO_GL=egl $(BIN)/heven demo --out demo-out
+	$(BIN)/heven demo --out demo-out
+	$(BIN)/heven bench --scenes demo-out/scenes --per-scene 2 --methods heven,oracle \
+		--workers 2 --out demo-out/bench
 
 lint: install
 	$(BIN)/ruff check src tests benchmarks

@@ -1,6 +1,7 @@
 """The `heven` command: exit codes, one-line errors, JSON output."""
 
 import json
+import math
 
 import pytest
 
@@ -155,3 +156,14 @@ def test_search_prints_decisions_and_metrics(capsys, tmp_path):
     assert (out / "search.png").exists()
     code, _, err = run(capsys, "search", str(scene), "--query", "  ", "--out", str(out))
     assert code == 2 and "query" in err
+
+
+def test_json_output_is_strict_even_for_an_unreachable_goal():
+    from heven.cli import _strict_json
+
+    payload = {"d2g": math.inf, "rows": [1.0, math.nan], "ok": True}
+    assert json.loads(json.dumps(_strict_json(payload), allow_nan=False)) == {
+        "d2g": None,
+        "rows": [1.0, None],
+        "ok": True,
+    }

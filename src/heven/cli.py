@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -43,8 +44,20 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _strict_json(value: object) -> object:
+    """`value` with every non-finite float (an unreachable goal's inf D2G) as null, so that the
+    output is standard JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _strict_json(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict_json(item) for item in value]
+    return value
+
+
 def _emit(args: argparse.Namespace, payload: object, text: str) -> None:
-    print(json.dumps(payload, indent=1) if args.json else text)
+    print(json.dumps(_strict_json(payload), indent=1, allow_nan=False) if args.json else text)
 
 
 # --- scenes -------------------------------------------------------------------------------
