@@ -8,7 +8,6 @@ readable account of each decision; `trajectory_png` draws the trajectory over th
 
 from __future__ import annotations
 
-import io
 import os
 import re
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from heven.agent.sst import SST
+from heven.agent.sst.render import map_figure, save_figure
 from heven.bench.explore_run import load_exploration
 from heven.bench.memory import SceneMemory, scene_memory, search_grid
 from heven.bench.methods import resolve_methods
@@ -23,7 +23,6 @@ from heven.bench.metrics import score_episode
 from heven.bench.runner import EpisodeConfig, run_search
 from heven.core import InputError
 from heven.core.grid import FloorGrid
-from heven.core.io import write_bytes_atomic
 from heven.vlm import VLMConfig, make_vlm
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.navigation import NavGrid
@@ -166,17 +165,9 @@ def trajectory_png(
     """The agent's free space, the SST's pillars (key footprints, labelled), the trajectory
     (T, 2 or 3) from its start (circle) to its end (square), and the target (star), as a PNG
     written atomically."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-    h, w = grid.shape
-    x0, y0 = grid.origin
-    extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
-    figure, axes = plt.subplots(figsize=(8, 8 * h / max(w, 1) + 0.6))
-    axes.imshow(~grid.free, origin="lower", extent=extent, cmap="Greys", vmin=0.0, vmax=1.6)
+    figure, axes = map_figure(grid)
     for leaf in sst.leaves():
         if leaf.key is not None:
             axes.add_patch(
@@ -199,11 +190,5 @@ def trajectory_png(
     axes.plot(*xy[-1], "s", color="tab:red")
     if target_xy is not None:
         axes.plot(*target_xy, "*", ms=12, color="gold", mec="black")
-    axes.set_xlabel("x (m)")
-    axes.set_ylabel("y (m)")
-    axes.set_aspect("equal")
     axes.set_title(title[:80])
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(figure)
-    write_bytes_atomic(path, buffer.getvalue())
+    save_figure(figure, path, dpi)

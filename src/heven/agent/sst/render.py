@@ -47,21 +47,43 @@ def render_text(sst: SST, width: int = 100) -> str:
     return "\n".join(lines)
 
 
-def render_png(sst: SST, grid: FloorGrid, path: str | os.PathLike, dpi: int = 120) -> None:
-    """A top-down figure written atomically to `path`: the grid's free space in white (the
-    rest grey), each pillar's key footprint (members as dots) coloured by its area, room and
-    area ids at their centres, reachability edges as dashed lines labelled with their length."""
+def map_figure(grid: FloorGrid):
+    """A matplotlib (figure, axes) in metres showing the grid's free space in white, the rest
+    grey (Agg backend: no screen needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Polygon
 
     h, w = grid.shape
     x0, y0 = grid.origin
     extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
     figure, axes = plt.subplots(figsize=(8, 8 * h / max(w, 1) + 0.5))
     axes.imshow(~grid.free, origin="lower", extent=extent, cmap="Greys", vmin=0.0, vmax=1.6)
+    axes.set_xlabel("x (m)")
+    axes.set_ylabel("y (m)")
+    axes.set_aspect("equal")
+    return figure, axes
+
+
+def save_figure(figure, path: str | os.PathLike, dpi: int) -> None:
+    """Write the figure as a PNG atomically, then close it."""
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(figure)
+    write_bytes_atomic(path, buffer.getvalue())
+
+
+def render_png(sst: SST, grid: FloorGrid, path: str | os.PathLike, dpi: int = 120) -> None:
+    """A top-down figure written atomically to `path`: the grid's free space in white (the
+    rest grey), each pillar's key footprint (members as dots) coloured by its area, room and
+    area ids at their centres, reachability edges as dashed lines labelled with their length."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    figure, axes = map_figure(grid)
     colours = plt.get_cmap("tab20")
     groups = [n for n in sst.nodes.values() if n.kind == "area"] or [sst.node(SST.ROOT)]
     for index, group in enumerate(groups):
@@ -82,11 +104,5 @@ def render_png(sst: SST, grid: FloorGrid, path: str | os.PathLike, dpi: int = 12
         if node.kind in ("room", "area"):
             size, weight = (10, "bold") if node.kind == "room" else (7, "normal")
             axes.text(*node.center, node.id, fontsize=size, weight=weight, ha="center")
-    axes.set_xlabel("x (m)")
-    axes.set_ylabel("y (m)")
-    axes.set_aspect("equal")
     axes.set_title(f"SST depth {sst.depth}")
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(figure)
-    write_bytes_atomic(path, buffer.getvalue())
+    save_figure(figure, path, dpi)
