@@ -4,6 +4,7 @@ other method, then calls STOP."""
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass
@@ -17,6 +18,10 @@ from heven.world.navigation import NavGrid
 from heven.world.scene import Scene
 
 log = logging.getLogger(__name__)
+
+
+# Close-quarters driving that stops within 5 cm of the path's end, well inside the goal region.
+ORACLE_FOLLOWER = dataclasses.replace(CLOSE_QUARTERS, goal_tolerance=0.05)
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,7 @@ class OracleConfig:
     goal_radius: float = 0.8
     observe_every: float = 1.0
     max_replans: int = 20
-    follower: FollowerConfig = CLOSE_QUARTERS
+    follower: FollowerConfig = ORACLE_FOLLOWER
     backoff_ticks: int = 8
     backoff_speed: float = 0.2
 
@@ -67,13 +72,16 @@ def plan_route(
     door, a target beside a bed), the margin and then the goal's depth are given up, in that
     order, down to the plain grid and the full success radius. InputError if even that fails."""
     cfg = config or OracleConfig()
-    for radius in (cfg.goal_radius, success_radius):
+    # fallbacks: inside the success radius by twice the follower's arrival tolerance, then on it
+    inside = success_radius - 2.0 * cfg.follower.goal_tolerance
+    for radius in (cfg.goal_radius, inside, success_radius):
         for margin in (cfg.safety_margin, 0.0):
             grid = NavGrid.from_scene(scene, robot_radius=robot_radius + margin)
             goal = grid.success_region(target_xy, radius)
             if math.isfinite(grid.geodesic_distance(start_xy, goal)):
                 return grid, goal
-    raise InputError(f"the oracle finds no way from {tuple(np.round(start_xy, 2))} to the target")
+    x, y = (float(v) for v in start_xy)
+    raise InputError(f"the oracle finds no way from ({x:.2f}, {y:.2f}) to the target")
 
 
 def drive_to_region(
