@@ -230,14 +230,9 @@ def _sst_stats(args: argparse.Namespace) -> int:
 # --- search and bench --------------------------------------------------------------------
 
 
-def _vlm_config(path: Path | None):
-    from heven.vlm.config import VLMConfig, load_vlm_config
-
-    return load_vlm_config(path) if path else VLMConfig()
-
-
 def _search(args: argparse.Namespace) -> int:
     from heven.bench.search import format_search, search_scene
+    from heven.vlm.config import load_vlm_config
 
     record = search_scene(
         args.scene,
@@ -246,7 +241,7 @@ def _search(args: argparse.Namespace) -> int:
         sst=args.sst,
         method=args.method,
         vlm=args.vlm,
-        vlm_config=_vlm_config(args.vlm_config),
+        vlm_config=load_vlm_config(args.vlm_config),
         seed=args.seed,
     )
     _emit(args, record, format_search(record))
@@ -256,6 +251,7 @@ def _search(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from heven.bench.report import report_markdown
     from heven.bench.run import run_bench
+    from heven.vlm.config import load_vlm_config
 
     summary = run_bench(
         args.scenes,
@@ -265,7 +261,7 @@ def _bench(args: argparse.Namespace) -> int:
         per_scene=args.per_scene,
         seed=args.seed,
         vlm=args.vlm,
-        vlm_config=_vlm_config(args.vlm_config),
+        vlm_config=load_vlm_config(args.vlm_config),
         limit=args.limit,
         workers=args.workers,
     )

@@ -13,14 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from heven.core import Candidate, InputError, ObjectView, Usage, VLMImage
-from heven.vlm.config import VLMConfig, load_vlm_config
+from heven.vlm.config import load_vlm_config
 from heven.vlm.factory import make_vlm
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-
-
-def _config(config_file: str | None) -> VLMConfig:
-    return load_vlm_config(config_file) if config_file else VLMConfig()
 
 
 def _usage(usage: Usage) -> dict[str, Any]:
@@ -83,7 +79,7 @@ def score_command(
 ) -> dict[str, Any]:
     """`heven vlm score`: {"scores": {id: p}, "usage": {...}, "latency_s": x} (+ "error")."""
     candidates = load_candidates(candidates_file)
-    result = make_vlm(backend, _config(config_file)).score(query, candidates)
+    result = make_vlm(backend, load_vlm_config(config_file)).score(query, candidates)
     out: dict[str, Any] = {
         "scores": dict(result.scores),
         "usage": _usage(result.usage),
@@ -107,7 +103,7 @@ def verify_command(
     """`heven vlm verify`: {"is_target", "confidence", "usage", "latency_s"} (+ "error")."""
     crop = load_png(crop_file) if crop_file else None
     view = ObjectView(label, parse_attributes(attributes), crop)
-    result = make_vlm(backend, _config(config_file)).verify(query, view)
+    result = make_vlm(backend, load_vlm_config(config_file)).verify(query, view)
     out: dict[str, Any] = {
         "is_target": result.is_target,
         "confidence": result.confidence,
@@ -126,7 +122,7 @@ def caption_command(
     children = _read_json(children_file)
     if not isinstance(children, list) or not all(isinstance(c, str) for c in children):
         raise InputError(f"{children_file}: expected a JSON list of strings")
-    result = make_vlm(backend, _config(config_file)).caption(children)
+    result = make_vlm(backend, load_vlm_config(config_file)).caption(children)
     out: dict[str, Any] = {
         "caption": result.text,
         "usage": _usage(result.usage),

@@ -198,8 +198,11 @@ def vlm_config_from_dict(values: dict[str, Any], source: str = "config") -> VLMC
     return _build(VLMConfig, values, source)
 
 
-def load_vlm_config(path: str | os.PathLike) -> VLMConfig:
-    """A VLMConfig from a TOML file; raises ConfigError naming the file and field."""
+def load_vlm_config(path: str | os.PathLike | None) -> VLMConfig:
+    """A VLMConfig from a TOML file (the defaults when `path` is None); raises ConfigError
+    naming the file and field."""
+    if path is None:
+        return VLMConfig()
     path = Path(path)
     try:
         values = tomllib.loads(path.read_text())
