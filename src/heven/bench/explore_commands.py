@@ -22,9 +22,9 @@ def explore_command(scene_file: str | os.PathLike, out: str | os.PathLike, seed:
     scene = load_scene(scene_file)
     result, object_map = explore_scene(scene, seed)
     save_exploration(out, scene.id, seed, result, object_map)
-    truth = NavGrid.from_scene(scene.memory_construction_view())
-    poses = result.trajectory[:, 1:]
-    render_scene(scene.memory_construction_view(), out / "exploration.png", poses, title=scene.id)
+    view = scene.memory_construction_view()
+    truth = NavGrid.from_scene(view)
+    render_scene(view, out / "exploration.png", result.trajectory[:, 1:], title=scene.id)
     summary = {
         "scene": scene.id,
         "coverage": result.map.explored_fraction(truth.free, truth.origin, truth.resolution),
