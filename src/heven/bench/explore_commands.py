@@ -16,7 +16,7 @@ from heven.world.scene import load_scene
 
 def explore_command(scene_file: str | os.PathLike, out: str | os.PathLike, seed: int) -> dict:
     """Explore the scene's memory-construction view from a seeded start; write the exploration
-    folder `out` (maps, object map, `trajectory.csv`, `exploration.png`) and return coverage
+    folder `out` (maps, object map, `summary.json`, `exploration.png`) and return coverage
     (fraction of the ground-truth free space observed), steps, objects, rooms and seconds."""
     out = Path(out)
     scene = load_scene(scene_file)
