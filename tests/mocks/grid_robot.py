@@ -24,14 +24,20 @@ from heven.core import (
 from heven.core.grid import FloorGrid
 
 RESOLUTION = 0.05
-# A "camera" looking straight down at the floor plan: pixel (row, col) at depth 1 m
-# back-projects to the world point (col, row) * RESOLUTION, so that a detection's mask pixel
-# says where the object is.
+# A "camera" 1 m under the robot looking straight up at the floor plan: pixel (row, col) at
+# depth 1 m back-projects to the world point (col, row) * RESOLUTION, so that a detection's
+# mask pixel says where the object is, and it sees the whole floor from anywhere.
 _FRAME_SHAPE = (120, 160)  # rows, cols: 6 m x 8 m
-_INTRINSICS = CameraIntrinsics(
-    _FRAME_SHAPE[1], _FRAME_SHAPE[0], 1 / RESOLUTION, 1 / RESOLUTION, 0.0, 0.0
-)
-_WORLD_FROM_CAMERA = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -1.0], [0, 0, 0, 1]])
+
+
+def _camera(pose: Pose2D) -> tuple[CameraIntrinsics, np.ndarray]:
+    """Intrinsics (principal point under the robot) and world_from_camera at `pose`."""
+    rows, cols = _FRAME_SHAPE
+    f = 1 / RESOLUTION
+    intrinsics = CameraIntrinsics(cols, rows, f, f, pose.x * f, pose.y * f)
+    world_from_camera = np.eye(4)
+    world_from_camera[:3, 3] = [pose.x, pose.y, -1.0]
+    return intrinsics, world_from_camera
 
 
 @dataclass(frozen=True)
@@ -104,7 +110,7 @@ class GridRobot:
 
     def observe(self) -> Observation:
         now = self.clock.now()
-        frame = Frame(now, np.ones(_FRAME_SHAPE, np.float32), _INTRINSICS, _WORLD_FROM_CAMERA)
+        frame = Frame(now, np.ones(_FRAME_SHAPE, np.float32), *_camera(self._pose))
         detections = []
         for seen in self.sees(self._pose):
             mask = np.zeros(_FRAME_SHAPE, dtype=bool)

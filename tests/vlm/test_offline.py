@@ -16,6 +16,7 @@ from heven.vlm.offline.vocabulary import phrases
 from heven.vlm.tokens import message_tokens
 
 KNOWN = {"wallet", "keys", "cellphone", "watch", "remote control", "book"}
+PLACES = {"kitchen", "sofa", "coffee table", "table"}
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +37,19 @@ def vlm(offline_backend):
         ("a dark blue cotton hat", "hat", {"color": "dark blue", "material": "cotton"}),
         ("red remote controls on the sofa", "remote control", {"color": "red"}),
         ("my airpods case", "case", {"detail": "airpods"}),
+        ("find my cellphone in a clear case", "cellphone", {"detail": "in a clear case"}),
+        (
+            "search the home for my grey faux leather wallet with a snap button",
+            "wallet",
+            {"color": "grey", "material": "faux leather", "detail": "with a snap button"},
+        ),
+        ("I lost my black watch. Can you help?", "watch", {"color": "black"}),
+        ("Can you help me? My keys are gone.", "keys", {}),
+        ("keys on the coffee table with a fob", "keys", {"detail": "with a fob"}),
     ],
 )
 def test_parse_query_finds_open_vocabulary_categories_and_attributes(query, category, attributes):
-    assert parse_query_text(query, KNOWN) == (category, attributes)
+    assert parse_query_text(query, KNOWN, PLACES) == (category, attributes)
 
 
 def test_phrases_split_entities_and_members():
@@ -115,6 +125,25 @@ def test_verify_matches_category_and_attributes(vlm):
     assert not vlm.verify(query, ObjectView("wallet", {"color": "black"})).is_target
     assert not vlm.verify(query, ObjectView("cellphone", {"color": "brown"})).is_target
     assert vlm.verify("my phone", ObjectView("smartphone")).is_target
+
+
+@pytest.mark.parametrize(
+    ("wanted", "seen", "agree"),
+    [
+        ("with a snap button", "with a coin pocket", False),  # "with a" is no agreement
+        ("in a clear case", "in a leather case", False),  # nor is one shared noun
+        ("with a zip", "with a zip", True),
+        ("with a lens cap", "lens cap", True),
+    ],
+)
+def test_verify_compares_the_content_words_of_details(vlm, wanted, seen, agree):
+    answer = vlm.verify(f"my wallet {wanted}", ObjectView("wallet", {"detail": seen}))
+    assert answer.confidence == pytest.approx(1.0 if agree else 0.7)
+
+
+def test_a_reading_that_holds_the_other_agrees(vlm):
+    assert vlm.verify("my navy blue hat", ObjectView("hat", {"color": "blue"})).confidence == 1.0
+    assert vlm.verify("my blue hat", ObjectView("hat", {"color": "red"})).confidence < 0.5
 
 
 def test_caption_is_short_and_deterministic(vlm):

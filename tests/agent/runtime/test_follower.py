@@ -120,3 +120,21 @@ def test_commands_respect_the_speed_limits(pose, waypoints):
     command = follower.command(Pose2D(*pose))
     assert 0.0 <= command.linear <= config.max_linear + 1e-12
     assert abs(command.angular) <= config.max_angular + 1e-12
+
+
+@pytest.mark.parametrize("tolerance", [None, 0.05, 0.02])
+def test_a_path_arrives_within_its_own_tolerance_or_the_configured_one(tolerance):
+    config = FollowerConfig()
+    follower = PathFollower(config)
+    end = np.array([3.0, 1.0])
+    follower.set_path(np.array([[0.0, 0.0], [3.0, 0.0], end]), tolerance)
+    last = drive(follower, Pose2D(0.0, 0.0, 0.0))[-1]
+    assert follower.arrived
+    allowed = config.goal_tolerance if tolerance is None else tolerance
+    gap = float(np.linalg.norm(last.xy - end))
+    assert gap <= allowed + 0.5 * TICK * config.max_linear  # one tick's travel beyond
+
+
+def test_a_non_positive_path_tolerance_is_refused():
+    with pytest.raises(InputError, match="tolerance"):
+        PathFollower().set_path(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.0)

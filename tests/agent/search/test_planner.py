@@ -51,7 +51,10 @@ def test_finds_a_target_on_a_kept_pillar_and_stops_next_to_it():
     wallet = Seen("wallet", (3.0, 1.35))  # on the desk, pillar:4
     record, planner, _ = search([wallet])
     assert record.end_reason == "stop"
-    assert np.linalg.norm(record.poses()[-1, :2] - wallet.xy) <= 0.7 + 0.15 + 1e-6
+    cfg = SearchConfig()  # inside the stop radius, with its tolerance and a tick's travel
+    assert np.linalg.norm(record.poses()[-1, :2] - wallet.xy) <= (
+        cfg.stop_radius + cfg.stop_tolerance + 0.5 / 20
+    )
     assert any(d.kind == "stop" for d in planner.decisions)
 
 
@@ -100,7 +103,10 @@ def test_a_sighting_confirmed_on_the_move_interrupts_the_drive():
     assert record.end_reason == "stop"
     assert [d.kind for d in planner.decisions].count("sighting") == 1
     assert planner.visited == []  # it never had to verify a pillar
-    assert np.linalg.norm(record.poses()[-1, :2] - wallet.xy) <= 0.7 + 0.15 + 1e-6
+    cfg = SearchConfig()  # inside the stop radius, with its tolerance and a tick's travel
+    assert np.linalg.norm(record.poses()[-1, :2] - wallet.xy) <= (
+        cfg.stop_radius + cfg.stop_tolerance + 0.5 / 20
+    )
 
 
 def test_speculative_execution_hides_the_pruning_behind_motion():

@@ -18,18 +18,22 @@ import numpy as np
 class GoTo:
     """Drive to free floor within `radius` metres of the point `xy` (2,), world frame.
 
-    label: what the target is ("room:2", "pillar:7", ...), for logs. A GoTo whose point and
-    radius equal the current one's does not make the controller re-plan.
+    label: what the target is ("room:2", "pillar:7", ...), for logs. tolerance: m, how near
+    the planned path's end arrival is (None: the follower's `goal_tolerance`); a small one
+    makes the robot drive into the region, not stop short of its edge. A GoTo whose point,
+    radius and tolerance equal the current one's does not make the controller re-plan.
     """
 
     xy: np.ndarray
     radius: float = 0.8
     label: str = ""
+    tolerance: float | None = None
 
     def same_goal(self, other: object) -> bool:
         return (
             isinstance(other, GoTo)
             and self.radius == other.radius
+            and self.tolerance == other.tolerance
             and bool(np.allclose(self.xy, other.xy))
         )
 

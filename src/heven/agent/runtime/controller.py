@@ -4,7 +4,8 @@ At every tick (>= 20 Hz) it takes the newest command from the `CommandQueue`:
 
 - `GoTo`: plan a shortest path on the agent's floor grid into the free cells within the
   target's radius (widened to the nearest free floor when the point itself lies inside
-  furniture; arrival is within that radius plus the follower's `goal_tolerance`), follow it
+  furniture; arrival is within that radius plus the GoTo's tolerance, by default the
+  follower's `goal_tolerance`), follow it
   with the `PathFollower`; a new target re-plans on the fly, without stopping first;
 - `Face`: turn in place towards a point;
 - `Halt`: stand still.
@@ -147,7 +148,7 @@ class ReactiveController:
             self.status = ControlStatus.UNREACHABLE
             return
         self.plans += 1
-        self.follower.set_path(path)
+        self.follower.set_path(path, self.current.tolerance)
         self.status = ControlStatus.MOVING
 
     def _path_from(self, xy: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -4,8 +4,8 @@ Pure: it turns a pose and a path into a `VelocityCommand`, and a `MotionResult` 
 it never talks to a robot. Each `command(pose)`:
 
 1. projects the robot onto the path, never moving back along it (progress only grows);
-2. arrives (and stops) when the robot is within `goal_tolerance` of the path's end and has
-   reached its last segment;
+2. arrives (and stops) when the robot is within the goal tolerance (`goal_tolerance`, or the
+   path's own) of the path's end and has reached its last segment;
 3. picks the look-ahead point `lookahead` metres further along the path (or the end);
 4. if the heading error to that point exceeds `turn_in_place`, turns on the spot at
    `turn_gain` times the error (clamped to `max_angular`);
@@ -75,6 +75,7 @@ class PathFollower:
         self.config = config or FollowerConfig()
         self._path = np.empty((0, 2))
         self._progress = 0.0  # arc length along the path of the robot's projection, m
+        self._tolerance = self.config.goal_tolerance
         self.status = FollowStatus.IDLE
 
     @property
@@ -86,8 +87,11 @@ class PathFollower:
     def arrived(self) -> bool:
         return self.status is FollowStatus.ARRIVED
 
-    def set_path(self, waypoints: np.ndarray) -> None:
-        """Follow a new path of (N, 2) waypoints, N >= 1 (metres), from its start."""
+    def set_path(self, waypoints: np.ndarray, tolerance: float | None = None) -> None:
+        """Follow a new path of (N, 2) waypoints, N >= 1 (metres), from its start; arrive
+        within `tolerance` m of its end (None: the config's `goal_tolerance`)."""
+        if tolerance is not None and tolerance <= 0:
+            raise InputError(f"a path's goal tolerance must be > 0, got {tolerance}")
         path = np.asarray(waypoints, dtype=float)
         if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0 or not np.isfinite(path).all():
             raise InputError(f"a path is (N, 2) finite waypoints with N >= 1, got {path.shape}")
@@ -96,6 +100,7 @@ class PathFollower:
         lengths = np.linalg.norm(np.diff(self._path, axis=0), axis=1)
         self._cumulative = np.r_[0.0, np.cumsum(lengths)]
         self._progress = 0.0
+        self._tolerance = self.config.goal_tolerance if tolerance is None else tolerance
         self.status = FollowStatus.FOLLOWING
 
     @property
@@ -111,7 +116,7 @@ class PathFollower:
         self._progress = max(self._progress, self._project(pose.xy))
         end = self._path[-1]
         to_end = float(np.linalg.norm(end - pose.xy))
-        if to_end <= cfg.goal_tolerance and self.remaining <= cfg.goal_tolerance:
+        if to_end <= self._tolerance and self.remaining <= self._tolerance:
             self.status = FollowStatus.ARRIVED
             return STOP_COMMAND
         target = self._point_at(self._progress + cfg.lookahead)

@@ -32,12 +32,16 @@ class SearchConfig:
     or on the move) worth a close-range check; close_confidence: the confidence the close-range
     check needs for STOP (0.8: every attribute of the query read and matching, or one unread;
     the offline VLM's factors are 0.85 per unread attribute, 0.7 for a differing detail).
-    Close-range check: drive to `stop_radius` m of the candidate (inside the 1 m success
-    radius with the controller's 0.15 m arrival tolerance; not closer, or an object on the
-    floor leaves the tilted camera's view), look at it at each of `close_angles` (rad), merge
-    the detections of the target category within `match_radius` m of it (majority
-    attributes) and verify the merged view. When the agent's map has no way to within
-    `stop_radius`, it tries `approach_fallbacks` (m) in turn. min_detection_score:
+    Close-range check: drive to `stop_radius` m of the candidate, or farther where the tilted
+    camera would lose it at its height (an object on the floor or on a tall shelf), look at
+    it at each of `close_angles` (rad), merge the detections of the target category within
+    `match_radius` m of it (majority attributes) and verify the merged view; confirmed, drive
+    to `stop_radius` of it (arriving within `stop_tolerance` m, so inside the 1 m success
+    radius) and STOP. When the agent's map has no way that near, it tries
+    `approach_fallbacks` (m) in turn.
+    Views: the robot stands far enough from a pillar for its camera to see `view_height` m
+    above the key entity's top, and from a candidate to see it, `view_margin` rad inside the
+    image's edges; never farther than `view_radius_max` m. min_detection_score:
     detections below it are not candidates; look_angles: rad, headings relative to a pillar
     looked at; revisit_radius, m: a candidate within this distance of one already checked is
     not sent to the VLM again.
@@ -53,6 +57,7 @@ class SearchConfig:
     pillar_radius: float = 0.5
     pillar_radius_max: float = 1.6
     stop_radius: float = 0.7
+    stop_tolerance: float = 0.05
     approach_fallbacks: tuple[float, ...] = (1.2, 1.7)
     confirm_confidence: float = 0.5
     close_confidence: float = 0.8
@@ -61,6 +66,9 @@ class SearchConfig:
     close_angles: tuple[float, ...] = (0.0, 0.3, -0.3)
     match_radius: float = 0.4
     revisit_radius: float = 0.5
+    view_height: float = 0.1
+    view_margin: float = 0.05
+    view_radius_max: float = 2.5
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:

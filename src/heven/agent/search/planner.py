@@ -47,6 +47,7 @@ from heven.agent.search.config import SearchConfig
 from heven.agent.search.pruning import Pruned, prune
 from heven.agent.search.sightings import Sighting, merge, sightings
 from heven.agent.search.traversal import Choice, Traversal
+from heven.agent.search.viewpoint import CameraView
 from heven.agent.sst.model import SST, SSTNode
 from heven.core import VLM, Clock, Observation, Pose2D
 from heven.core.grid import FloorGrid
@@ -92,6 +93,7 @@ class SearchPlanner:
         self.visited: list[str] = []
         self._checked: list[np.ndarray] = []  # candidates sent to the VLM on the move
         self._rejected: list[np.ndarray] = []  # candidates rejected at close range
+        self._camera: CameraView | None = None  # from the latest frame
 
     # ------------------------------------------------------------------ the course of action
 
@@ -178,6 +180,7 @@ class SearchPlanner:
             yield Send(Face(here + _rotate(center - here, angle), what))
             yield from _arrival()
             observation = yield Look()
+            self._camera = CameraView.of(observation.frame, self.pose())
             for sighting in sightings(observation, self.category, self.config.min_detection_score):
                 if self._near(sighting.xy, self._rejected):
                     continue
@@ -195,12 +198,15 @@ class SearchPlanner:
         return False
 
     def _close_check(self, sighting: Sighting, what: str) -> Generator[Effect, Any, bool]:
-        """Close-range verification of a candidate: drive next to it, look at it from a few
-        headings, verify the merged view; True (robot at it) when confirmed."""
+        """Close-range verification of a candidate: drive near enough to it (as near as the
+        camera still sees it at its height), look at it from a few headings, verify the
+        merged view; confirmed: drive inside the stop radius and return True."""
         cfg = self.config
         yield Mark("verifying")
-        for radius in cfg.approach_radii:
-            yield Send(GoTo(sighting.xy, radius, "candidate"))
+        look = max(cfg.stop_radius, self._view_distance(sighting.z, 0.0))
+        for radius in (look, *(r for r in cfg.approach_fallbacks if r > look)):
+            goal = GoTo(sighting.xy, radius, "candidate", cfg.stop_tolerance)
+            yield Send(goal)
             if (yield from _arrival()).reached:
                 break
         here, views = self.pose().xy, []
@@ -228,6 +234,9 @@ class SearchPlanner:
             confidence = f"{answer.confidence:.2f}" if answer.ok else answer.error
             self._note("verify", f"{what}: close up, not the one asked for ({confidence})")
             return False
+        if np.linalg.norm(self.pose().xy - merged.xy) > cfg.stop_radius + cfg.stop_tolerance:
+            yield Send(GoTo(merged.xy, cfg.stop_radius, "target", cfg.stop_tolerance))
+            yield from _arrival()
         self._note(
             "stop",
             f"STOP at {_xy(self.pose().xy)}: {merged.label} "
@@ -246,6 +255,7 @@ class SearchPlanner:
     # ------------------------------------------------------------------ on-the-move checks
 
     def watch(self, observation: Observation) -> Sequence[Ask]:
+        self._camera = CameraView.of(observation.frame, self.pose())
         if self.category is None:
             return ()
         for sighting in sightings(observation, self.category, self.config.min_detection_score):
@@ -270,11 +280,23 @@ class SearchPlanner:
         return any(np.linalg.norm(xy - p) <= self.config.revisit_radius for p in places)
 
     def _leaf_radius(self, leaf: SSTNode) -> float:
+        """m from a leaf's centre to stand to look at it: near enough, and far enough for the
+        camera to see the top of its key entity (and what stands on it) over its near edge."""
         cfg = self.config
-        half_diagonal = 0.0
-        if leaf.key is not None:
-            half_diagonal = math.hypot(*leaf.key.box.size[:2]) / 2.0
-        return min(cfg.pillar_radius + half_diagonal, cfg.pillar_radius_max)
+        if leaf.key is None:
+            return cfg.pillar_radius
+        box = leaf.key.box
+        near = min(cfg.pillar_radius + math.hypot(*box.size[:2]) / 2.0, cfg.pillar_radius_max)
+        top = box.center[2] + box.size[2] / 2.0 + cfg.view_height
+        return max(near, self._view_distance(top, min(box.size[:2]) / 2.0))
+
+    def _view_distance(self, z: float, offset: float) -> float:
+        """m: how far (at most `view_radius_max`) the robot stands from a point `offset` m
+        beyond a point at height `z` for the camera to see the latter (0 before any frame)."""
+        if self._camera is None:
+            return 0.0
+        distance = self._camera.min_distance(z, self.config.view_margin) + offset
+        return min(distance, self.config.view_radius_max)
 
     def _room_radius(self) -> float:
         return self.config.pillar_radius_max

@@ -1,7 +1,8 @@
 """Candidates of the target category in an observation, located in the world.
 
 A detection whose label is the target category (and whose score is high enough) is a
-candidate; its position is the median of its back-projected mask pixels, xy in metres.
+candidate; its position is the median of its back-projected mask pixels, xy and height z in
+metres.
 """
 
 from __future__ import annotations
@@ -17,13 +18,14 @@ from heven.core import ObjectView, Observation
 
 @dataclass(frozen=True)
 class Sighting:
-    """A candidate: where it is (xy (2,), m), what the detector read, and when."""
+    """A candidate: where it is (xy (2,) and height z, m), what the detector read, and when."""
 
     xy: np.ndarray
     label: str
     attributes: dict[str, str] = field(default_factory=dict)
     score: float = 0.0
     time: float = 0.0
+    z: float = 0.0
 
     def view(self) -> ObjectView:
         return ObjectView(self.label, dict(self.attributes))
@@ -39,9 +41,16 @@ def sightings(observation: Observation, category: str | None, min_score: float) 
         points = backproject(detection.mask, frame.depth, frame.intrinsics, frame.world_from_camera)
         if len(points) == 0:
             continue
-        xy = np.median(points[:, :2], axis=0)
+        middle = np.median(points, axis=0)
         found.append(
-            Sighting(xy, detection.label, dict(detection.attributes), detection.score, frame.time)
+            Sighting(
+                middle[:2],
+                detection.label,
+                dict(detection.attributes),
+                detection.score,
+                frame.time,
+                float(middle[2]),
+            )
         )
     return sorted(found, key=lambda s: -s.score)
 
@@ -57,7 +66,8 @@ def merge(views: list[Sighting]) -> Sighting:
         values = Counter(v.attributes[key] for v in views if key in v.attributes)
         attributes[key] = values.most_common(1)[0][0]
     xy = np.mean([v.xy for v in views], axis=0)
-    return Sighting(xy, label, attributes, max(v.score for v in views), views[-1].time)
+    z = float(np.mean([v.z for v in views]))
+    return Sighting(xy, label, attributes, max(v.score for v in views), views[-1].time, z)
 
 
 def _first(views: list[Sighting], label: str) -> int:

@@ -2,13 +2,18 @@
 
 "find my small brown leather wallet with a zip" -> category "wallet",
 {"color": "brown", "material": "leather", "detail": "small, with a zip"}.
-The category is the longest known name (or synonym) ending the head noun phrase, else its
-last word in singular; words before the first clause word ("with", "in", "on", ...) form the
-head, a "with ..." / "that ..." clause becomes detail, a location clause is dropped.
+Only the first sentence that says more than a request counts ("I lost my camera. Can you
+help?"). The request before a possessive ("search the home for my ...") is dropped. The category is
+the longest known name (or synonym) ending the head noun phrase, else its last word in
+singular; words before the first clause word ("with", "in", "on", ...) form the head. A
+"with ..." / "that ..." clause becomes detail; an "in ..." / "on ..." clause is a location
+(dropped) when it names a place (a room, a piece of furniture, "the house"), else a detail
+("in a clear case").
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Collection
 
 from heven.vlm.offline.vocabulary import (
@@ -16,8 +21,11 @@ from heven.vlm.offline.vocabulary import (
     COLORS,
     DETAIL_WORDS,
     FILLER,
+    GENERIC_PLACES,
     MATERIALS,
+    POSSESSIVES,
     SYNONYMS,
+    VERBS_AFTER_HEAD,
     normalize,
 )
 
@@ -52,15 +60,26 @@ def _category(words: list[str], known: Collection[str]) -> tuple[str, list[str]]
     return singular(words[-1]), words[:-1]
 
 
-def parse_query_text(query: str, known: Collection[str]) -> tuple[str, dict[str, str]]:
+def parse_query_text(
+    query: str, known: Collection[str], places: Collection[str] = ()
+) -> tuple[str, dict[str, str]]:
     """(category, attributes) of `query`; attributes hold "color", "material", "detail" when
-    the query names them. `known` holds the category names to prefer (normalized)."""
-    words = normalize(query).split()
+    the query names them. `known` holds the category names to prefer, `places` the room and
+    furniture names that make a clause a location (both normalized)."""
+    words = _first_sentence(query)
+    owner = next((i for i, w in enumerate(words) if w in POSSESSIVES), None)
+    if owner is not None and owner + 1 < len(words):
+        words = words[owner + 1 :]
     head: list[str] = []
     clause: list[str] = []
     for index, word in enumerate(words):
+        if word in VERBS_AFTER_HEAD and head:  # "my keys are gone"
+            break
         if word in CLAUSE_WORDS and head:
-            clause = words[index:] if word in DETAIL_WORDS else []
+            clause = words[index:]
+            if word not in DETAIL_WORDS and _names_place(clause, places):
+                rest = next((i for i, w in enumerate(clause) if w in DETAIL_WORDS), len(clause))
+                clause = clause[rest:]  # "on the table with a fob": the detail after it
             break
         if word not in FILLER:
             head.append(word)
@@ -79,3 +98,16 @@ def parse_query_text(query: str, known: Collection[str]) -> tuple[str, dict[str,
     if detail:
         attributes["detail"] = detail
     return category, attributes
+
+
+def _first_sentence(query: str) -> list[str]:
+    """The normalized words of the first sentence of `query` holding a non-filler word (all
+    of it if none does)."""
+    sentences = [normalize(part).split() for part in re.split(r"[.!?;]+", query)]
+    return next((s for s in sentences if any(w not in FILLER for w in s)), normalize(query).split())
+
+
+def _names_place(words: list[str], places: Collection[str]) -> bool:
+    """Whether the clause `words` names a place: a generic one or one of `places`."""
+    text = f" {' '.join(words)} "
+    return any(w in GENERIC_PLACES for w in words) or any(f" {p} " in text for p in places)

@@ -25,7 +25,7 @@ from heven.core import TARGET_CATEGORIES
 from heven.vlm.config import OfflineConfig
 from heven.vlm.offline.commonsense import OBJECT, RECEPTACLE, ROOM, Commonsense
 from heven.vlm.offline.query import canonical, parse_query_text
-from heven.vlm.offline.vocabulary import SHADES, normalize, phrases
+from heven.vlm.offline.vocabulary import CLAUSE_WORDS, FILLER, SHADES, normalize, phrases
 
 MAX_CAPTION_ENTITIES = 4
 MAX_CAPTION_OBJECTS = 6
@@ -48,7 +48,19 @@ class CandidateEvidence:
 
 
 def _attribute_words(value: str) -> set[str]:
-    return {w for w in normalize(value).split() if w not in SHADES}
+    """The content words of an attribute value ("with a zip" -> {zip}; shades dropped)."""
+    return {
+        w
+        for w in normalize(value).split()
+        if w not in SHADES and w not in FILLER and w not in CLAUSE_WORDS
+    }
+
+
+def _agree(wanted: str, seen: str) -> bool:
+    """Whether two readings of an attribute agree: the content words of one hold the
+    other's ("navy blue" and "blue" do, "in a leather case" and "in a clear case" do not)."""
+    a, b = _attribute_words(wanted), _attribute_words(seen)
+    return bool(a and b) and (a <= b or b <= a)
 
 
 class OfflineReasoner:
@@ -58,9 +70,10 @@ class OfflineReasoner:
         self.commonsense = commonsense
         self.config = config
         self.known = frozenset(commonsense.object_names) | frozenset(TARGET_CATEGORIES)
+        self.places = frozenset(commonsense.room_names) | frozenset(commonsense.receptacle_names)
 
     def parse_query(self, query: str) -> tuple[str, dict[str, str]]:
-        return parse_query_text(query, self.known)
+        return parse_query_text(query, self.known, self.places)
 
     def evidence(
         self, query: str, texts: Sequence[str], exclude: Collection[str] = ()
@@ -152,7 +165,7 @@ class OfflineReasoner:
         for key, value in wanted.items():
             if key not in seen:
                 confidence *= ATTRIBUTE_UNREAD
-            elif _attribute_words(value) & _attribute_words(seen[key]):
+            elif _agree(value, seen[key]):
                 confidence *= ATTRIBUTE_MATCH
             else:
                 confidence *= DETAIL_MISMATCH if key == "detail" else ATTRIBUTE_MISMATCH

@@ -43,6 +43,9 @@ SHADES = frozenset({"dark", "light", "bright", "pale"})
 MATERIALS = frozenset(
     [
         "leather",
+        "faux",
+        "synthetic",
+        "vegan",
         "metal",
         "metallic",
         "plastic",
@@ -110,6 +113,8 @@ FILLER = frozenset(
         "show",
         "help",
         "lost",
+        "missing",
+        "misplaced",
         "left",
         "have",
         "has",
@@ -126,6 +131,18 @@ FILLER = frozenset(
         "up",
     ]
 )
+#: Words whose next word starts the head noun phrase: the owner's ("search the home for my").
+POSSESSIVES = frozenset(["my", "our", "your", "his", "her", "their"])
+
+#: Verbs that end the head noun phrase when they follow it; what comes after is dropped.
+VERBS_AFTER_HEAD = frozenset(["is", "are", "was", "were", "has", "have", "had", "went", "got"])
+
+#: Place words that make an "in ..." / "on ..." clause a location, besides room and furniture
+#: names.
+GENERIC_PLACES = frozenset(
+    ["home", "house", "apartment", "flat", "room", "floor", "place", "somewhere", "here"]
+)
+
 #: Spellings of a category mapped to the benchmark's name for it (plain English synonyms).
 SYNONYMS: dict[str, str] = {
     "phone": "cellphone",
