@@ -23,7 +23,12 @@
    whole rooms).
 4. Captions bottom-up through the VLM: each area from its pillars' descriptions
    (`SST.describe`), each room from its areas' captions; their usage is summed in `SST.usage`.
-   A failed caption falls back to the children's texts joined by "; " (logged).
+   A failed caption falls back to the children's texts joined by "; " (logged). Captions are
+   cached by their input (the children's texts, in order): a node whose input did not change
+   keeps its caption without a VLM call (`SSTBuilder.caption`). `build` starts from an empty
+   cache, so a full build captions every area and room; the local update
+   (`heven.agent.sst.update`) re-captions through the cache, seeded with the tree it was given
+   (`SSTBuilder.remember`), so it asks the VLM only for the nodes whose input changed.
 5. Reachability edges between sibling rooms and between sibling areas: the geodesic distance
    between their anchors, the free cell nearest the node's centre (a room: among its own
    cells; an area: the centroid of its pillars' key entities).
@@ -137,7 +142,14 @@ def make_object(entity: Entity) -> SSTNode:
 
 class SSTBuilder:
     """Builds trees on one agent map: its floor grid, its rooms and a VLM for captions.
-    `heven.agent.sst.update` reuses it to rebuild one room."""
+    `heven.agent.sst.update` reuses it to rebuild one room.
+
+    usage: what the VLM's captions cost since the last `build`. caption_calls / caption_hits:
+    captions asked of the VLM / served from the cache, counted over the builder's life.
+    """
+
+    CACHE_SIZE = 4096
+    """Caption inputs remembered; the oldest are forgotten beyond this."""
 
     def __init__(
         self, grid: FloorGrid, rooms: RoomMap | None, vlm: VLM, config: SSTConfig | None = None
@@ -145,6 +157,8 @@ class SSTBuilder:
         self.grid, self.rooms, self.vlm = grid, rooms, vlm
         self.config = config or SSTConfig()
         self.usage = Usage()
+        self.caption_calls = self.caption_hits = 0
+        self._captions: dict[tuple[str, ...], str] = {}
 
     # ----------------------------------------------------------------- whole trees
 
@@ -152,6 +166,7 @@ class SSTBuilder:
         """The tree of `config.depth` over the entities."""
         entities = sorted(entities, key=lambda e: id_order(e.id))
         self.usage = Usage()
+        self._captions = {}  # a full build captions everything afresh
         root = SSTNode(SST.ROOT, "root", None, [], "", np.zeros(2))
         sst = SST({SST.ROOT: root}, self.config.depth)
         if self.config.depth == 0:
@@ -215,7 +230,7 @@ class SSTBuilder:
             sst.node(area_id).caption = self.caption([sst.describe(p.id) for p in group])
 
     def caption_room(self, sst: SST, room_id: str) -> None:
-        sst.node(room_id).caption = self.caption([a.caption for a in sst.children(room_id)])
+        sst.node(room_id).caption = self.caption(self.caption_input(sst, room_id))
 
     def cluster(self, pillars: Sequence[SSTNode], room_id: int = 0) -> np.ndarray:
         """Area label (1..) of each pillar of room `room_id`, (N,) int (module docstring,
@@ -272,13 +287,46 @@ class SSTBuilder:
         return distances
 
     def caption(self, children: Sequence[str]) -> str:
-        """The VLM's caption of the children's texts (usage accounted), or their join."""
+        """The caption of the children's texts: the cached one for this exact input, else the
+        VLM's (usage accounted; cached), else, if the VLM failed, their join (not cached, so
+        the next update asks again)."""
+        key = tuple(children)
+        cached = self._captions.get(key)
+        if cached is not None:
+            self.caption_hits += 1
+            return cached
         result = self.vlm.caption(list(children))
+        self.caption_calls += 1
         self.usage = self.usage + result.usage
         if result.ok and result.text:
+            self._remember(key, result.text)
             return result.text
         log.warning("caption failed (%s); using the children's texts", result.error)
         return "; ".join(children)
+
+    def caption_input(self, sst: SST, node_id: str) -> list[str]:
+        """What a room's or area's caption is made from: its areas' captions (a room), its
+        pillars' descriptions (an area)."""
+        node = sst.node(node_id)
+        if node.kind == "room":
+            return [c.caption for c in sst.children(node_id)]
+        return [sst.describe(c) for c in node.children]
+
+    def remember(self, sst: SST) -> None:
+        """Cache the tree's captions, each area's and room's keyed by its current input (a
+        tree handed to the updater, e.g. loaded from a file, keeps them while that input does
+        not change). Captions that fell back to the join of the input are not cached."""
+        for kind in ("area", "room"):
+            for node in sst.of_kind(kind):
+                children = self.caption_input(sst, node.id)
+                if node.caption and children and node.caption != "; ".join(children):
+                    self._remember(tuple(children), node.caption)
+
+    def _remember(self, key: tuple[str, ...], caption: str) -> None:
+        self._captions.pop(key, None)
+        self._captions[key] = caption
+        while len(self._captions) > self.CACHE_SIZE:
+            del self._captions[next(iter(self._captions))]
 
     def link(self, sst: SST, parent: str, involving: set[str] | None = None) -> None:
         """Reachability edges among the room or area children of `parent` (only the pairs

@@ -28,7 +28,12 @@ from depth, `heven.agent.perception`; features from the embedder), then `apply`:
    `displacement_threshold`, or whose pillar count changed by `count_fraction` of its count at
    the last (re)build, is rebuilt locally: its pillars re-clustered into areas, re-captioned,
    its area reachability edges recomputed. Areas whose pillars changed are re-captioned (and
-   their room). A full rebuild happens only on request (`rebuild`).
+   their room). Captions go through the builder's cache (`SSTBuilder.caption`, seeded with
+   the tree at the start): an area or room whose caption input — its pillars' descriptions,
+   its areas' captions — is what it was asks the VLM nothing, so a re-clustered room whose
+   areas came out as before, or an object re-attached to the pillar it was on, costs no
+   call; a room whose areas' captions came out unchanged is not re-captioned either. A full
+   rebuild happens only on request (`rebuild`); it captions everything afresh.
 
 Rooms are known from the area ids ("area:<room>.<k>"), so depths 2 and 3 restructure; at
 depth 1 pillars and at depth 0 objects are kept current without any restructuring.
@@ -173,6 +178,7 @@ class SSTUpdater:
         self.config = config or UpdateConfig()
         self._embedder = embedder
         self._pending: list[_Pending] = []
+        builder.remember(sst)
         self._reset_tallies()
 
     # ----------------------------------------------------------------- entry points
@@ -486,9 +492,7 @@ class SSTUpdater:
         areas = {a for a in areas if a is not None and sst.node(a).kind == "area"}
         areas = {a for a in areas if self._room_number(a) not in rebuilt_rooms}
         for area in sorted(areas, key=id_order):
-            sst.node(area).caption = builder.caption(
-                [sst.describe(c) for c in sst.node(area).children]
-            )
+            sst.node(area).caption = builder.caption(builder.caption_input(sst, area))
         rooms = {sst.node(a).parent for a in areas}
         for room in sorted(r for r in rooms if r is not None and sst.node(r).kind == "room"):
             builder.caption_room(sst, room)
