@@ -112,12 +112,17 @@ ROTATED_OBJECTS = [resting("book", (4.1, 1.5), (0.2, 0.15, 0.05), "desk", 0.75, 
     [Pose2D(1.0, 0.6, 0.3), Pose2D(3.5, 2.5, -2.5), Pose2D(7.9, 1.4, 0.1), Pose2D(0.6, 0.6, 0.6)],
 )
 @pytest.mark.parametrize("rotated", [False, True])
-def test_depth_and_ids_match_one_mj_ray_per_pixel(two_rooms, pose, rotated):
+@pytest.mark.parametrize("backend", ["mujoco", "numba"])
+def test_depth_and_ids_match_one_mj_ray_per_pixel(two_rooms, pose, rotated, backend):
     """Reference: mj_ray tests every geom for every pixel (no culling), on the original model."""
+    if backend == "numba":
+        pytest.importorskip("numba", reason="the numba camera backend needs numba")
     scene = walled_room(6.0, 4.0, ROTATED, ROTATED_OBJECTS) if rotated else two_rooms
     world = build_world_model(scene)
-    config = CameraConfig(width=20, height=15)
-    frame, instances = DepthCamera(world, config).capture(pose, time=0.0)
+    config = CameraConfig(width=20, height=15, backend=backend)
+    camera = DepthCamera(world, config)
+    assert camera.backend == backend
+    frame, instances = camera.capture(pose, time=0.0)
     data = mujoco.MjData(world.model)
     mujoco.mj_kinematics(world.model, data)
     rays = config.intrinsics.ray_directions() @ frame.world_from_camera[:3, :3].T

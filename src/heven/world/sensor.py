@@ -1,7 +1,14 @@
-"""The robot's RGB-D camera: depth and ground-truth instance ids by ray casting (mj_multiRay).
+"""The robot's RGB-D camera: depth and ground-truth instance ids by ray casting.
 
 One ray per pixel through the pinhole model of `CameraIntrinsics.from_fov`. Rays are cast in
-unit-depth directions, so MuJoCo's hit distance is the z-depth along the optical axis directly.
+unit-depth directions, so the hit distance is the z-depth along the optical axis directly.
+Two backends compute the same thing (`CameraConfig.backend`, `DepthCamera.backend` names the
+one that runs):
+- "numba": `raycast.FaceCaster`, face by face over the model's boxes and floor plane, compiled
+  with numba (optional dependency), about 20 times faster at 128 x 96;
+- "mujoco": `mujoco.mj_multiRay`, any geom type;
+- "auto" (default): numba when it imports and every ray-visible geom is a box or a plane,
+  else mujoco.
 A pixel whose z-depth falls outside [min_depth, max_depth] or whose ray hits nothing reads NaN
 in depth and 0 in the instance image, as an RGB-D camera returns no measurement there. The
 robot's own body is excluded from the rays.
@@ -26,16 +33,21 @@ import logging
 import math
 import os
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
 
 from heven.core import CameraIntrinsics, Frame, InputError, Pose2D
+from heven.world import raycast
 from heven.world.mjcf import ROBOT_GEOM_GROUP, SceneElement, WorldModel
 
 log = logging.getLogger(__name__)
 
 _UNBOUNDED_HALF_HEIGHT = 1e6  # m, see `_ray_model`
+
+Backend = Literal["auto", "numba", "mujoco"]
+BACKENDS: tuple[str, ...] = ("auto", "numba", "mujoco")
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,7 +55,8 @@ class CameraConfig:
     """Resolution (pixels), field of view (degrees), depth range (m) and mount of the camera.
 
     mount_height: m above the floor; mount_forward: m ahead of the robot centre along its
-    heading; tilt_deg: downward pitch of the optical axis; rgb: also render colour (needs GL).
+    heading; tilt_deg: downward pitch of the optical axis; rgb: also render colour (needs GL);
+    backend: how rays are cast ("auto", "numba" or "mujoco", see the module docstring).
     """
 
     width: int = 128
@@ -55,8 +68,11 @@ class CameraConfig:
     mount_forward: float = 0.15
     tilt_deg: float = 15.0
     rgb: bool = False
+    backend: Backend = "auto"
 
     def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise InputError(f"camera backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.width < 1 or self.height < 1:
             raise InputError(f"camera resolution must be positive, got {self.width}x{self.height}")
         if not 0.0 < self.hfov_deg < 180.0:
@@ -135,7 +151,11 @@ def _ray_model(model: mujoco.MjModel) -> mujoco.MjModel:
 
 class DepthCamera:
     """Casts the camera's rays into a world model. Holds its own MjData (the scene is static;
-    only the robot moves, and its body is excluded)."""
+    only the robot moves, and its body is excluded), so geom poses are those of the model's
+    initial configuration for the camera's whole life, whichever backend casts.
+
+    backend: the backend that runs, "numba" or "mujoco" (never "auto").
+    """
 
     def __init__(self, world: WorldModel, config: CameraConfig | None = None) -> None:
         self.world = world
@@ -150,11 +170,29 @@ class DepthCamera:
         self._geom_ids = np.empty(n, dtype=np.int32)
         self._distances = np.empty(n, dtype=np.float64)
         self._exclude = -1 if world.robot_body is None else world.robot_body
+        self._caster = self._make_caster()
+        self.backend: str = "mujoco" if self._caster is None else "numba"
         self._renderer = self._make_renderer() if self.config.rgb else None
 
     def capture(self, pose: Pose2D, time: float) -> tuple[Frame, InstanceImage]:
         """A frame from the robot at `pose` and its instance image (both (H, W))."""
         transform = world_from_camera(pose, self.config)
+        shape = (self.config.height, self.config.width)
+        if self._caster is not None:
+            depth, ids = (a.reshape(shape) for a in self._caster.cast(transform))
+        else:
+            depth, ids = self._multi_ray(transform, shape)
+        frame = Frame(
+            time=time,
+            depth=depth,
+            intrinsics=self.intrinsics,
+            world_from_camera=transform,
+            rgb=self._render(transform) if self._renderer is not None else None,
+        )
+        return frame, InstanceImage(ids, self.world)
+
+    def _multi_ray(self, transform: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, ...]:
+        """(H, W) float32 depth (NaN: no measurement) and int32 instance ids by mj_multiRay."""
         rays = self._directions @ transform[:3, :3].T
         mujoco.mj_multiRay(
             self._model,
@@ -169,20 +207,35 @@ class DepthCamera:
             len(self._geom_ids),
             self._cutoff,
         )
-        shape = (self.config.height, self.config.width)
         depth, geom_ids = self._distances.reshape(shape), self._geom_ids.reshape(shape)
         measured = (geom_ids >= 0) & (depth >= self.config.min_depth)
         measured &= depth <= self.config.max_depth
         ids = np.zeros(shape, dtype=np.int32)
         ids[measured] = self.world.geom_instance[geom_ids[measured]]
-        frame = Frame(
-            time=time,
-            depth=np.where(measured, depth, np.nan).astype(np.float32),
-            intrinsics=self.intrinsics,
-            world_from_camera=transform,
-            rgb=self._render(transform) if self._renderer is not None else None,
+        return np.where(measured, depth, np.nan).astype(np.float32), ids
+
+    def _make_caster(self) -> raycast.FaceCaster | None:
+        """The numba face caster, or None for mj_multiRay (see `CameraConfig.backend`)."""
+        backend = self.config.backend
+        if backend == "mujoco":
+            return None
+        if not raycast.available():
+            if backend == "numba":
+                raise InputError(
+                    "camera backend 'numba' needs the numba package (pip install numba)"
+                )
+            return None
+        try:
+            faces = raycast.scene_faces(self._model, self._data, self._exclude)
+        except raycast.UnsupportedGeometry as err:
+            if backend == "numba":
+                raise InputError(f"camera backend 'numba': {err}") from None
+            log.info("camera uses mj_multiRay: %s", err)
+            return None
+        config = self.config
+        return raycast.FaceCaster(
+            faces, self.intrinsics, config.min_depth, config.max_depth, self.world.geom_instance
         )
-        return frame, InstanceImage(ids, self.world)
 
     def close(self) -> None:
         if self._renderer is not None:
