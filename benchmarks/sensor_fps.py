@@ -6,16 +6,22 @@ not importable), the robot starts at a seeded free pose and wanders: full speed 
 gently varying curve, turning in place while blocked. Frames are taken along that walk, so
 the views are those of a moving robot (walls near and far, furniture, open doors).
 
+Each camera backend (`CameraConfig.backend`: "numba" when numba imports, and "mujoco") casts
+the same frames, from the poses of one walk; a backend's first frame (numba compiles or loads
+its kernel then) is timed apart as first_frame_s and left out of frames/s.
+
 Episode cost: a step is 0.25 m (DESIGN.md); at 0.5 m/s and 20 Hz a tick moves 0.025 m, so a
 500-step episode of straight travel is 5000 ticks. Sensing is costed for two observation
 rates: one frame per step (500 frames) and one frame per tick (5000 frames).
 
-Usage: .venv/bin/python benchmarks/sensor_fps.py [--seeds 3] [--width 128 --height 96] [--json]
+Usage: .venv/bin/python benchmarks/sensor_fps.py [--seeds 3] [--width 128 --height 96]
+       [--backends numba mujoco] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import statistics
@@ -24,10 +30,11 @@ import time
 import numpy as np
 
 from heven.core import VelocityCommand
+from heven.world import raycast
 from heven.world.physics import settle
 from heven.world.robot import SimRobot, SimRobotConfig, sample_free_pose
 from heven.world.scene import Scene, parse_scene
-from heven.world.sensor import CameraConfig
+from heven.world.sensor import CameraConfig, DepthCamera
 
 EPISODE_STEPS = 500
 TICKS_PER_STEP = 10  # 0.25 m per step / (0.5 m/s / 20 Hz)
@@ -102,24 +109,51 @@ def wander(robot: SimRobot, tick: int) -> None:
         robot.send_command(VelocityCommand(0.0, 1.0))
 
 
-def measure(scene: Scene, camera: CameraConfig, frames: int, ticks: int, seed: int) -> dict:
+def walk_poses(robot: SimRobot, frames: int) -> list:
+    """The robot's pose every TICKS_PER_STEP ticks of the walk, `frames` of them."""
+    poses = []
+    for tick in range(frames):
+        for _ in range(TICKS_PER_STEP):
+            wander(robot, tick)
+        poses.append(robot.pose)
+    return poses
+
+
+def time_backend(robot: SimRobot, camera: CameraConfig, backend: str, poses: list) -> dict:
+    start = time.perf_counter()
+    sensor = DepthCamera(robot.world, dataclasses.replace(camera, backend=backend))
+    init_s = time.perf_counter() - start
+    start = time.perf_counter()
+    sensor.capture(poses[0], 0.0)
+    first_s = time.perf_counter() - start
+    start = time.perf_counter()
+    for pose in poses:
+        sensor.capture(pose, 0.0)
+    frame_s = (time.perf_counter() - start) / len(poses)
+    sensor.close()
+    return {
+        "backend": sensor.backend,
+        "camera_init_s": init_s,
+        "first_frame_s": first_s,
+        "frames_per_s": 1.0 / frame_s,
+        "episode_sensing_s_frame_per_step": EPISODE_STEPS * frame_s,
+        "episode_sensing_s_frame_per_tick": EPISODE_STEPS * TICKS_PER_STEP * frame_s,
+    }
+
+
+def measure(
+    scene: Scene, camera: CameraConfig, backends: list[str], frames: int, ticks: int, seed: int
+) -> dict:
     t0 = time.perf_counter()
     robot = SimRobot(scene, SimRobotConfig(camera=camera))
     build_s = time.perf_counter() - t0
     robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
-    with robot:
-        start = time.perf_counter()
-        for tick in range(ticks):
-            wander(robot, tick)
-        tick_s = (time.perf_counter() - start) / ticks
-        sensing = 0.0
-        for tick in range(frames):
-            for _ in range(TICKS_PER_STEP):
-                wander(robot, tick)
-            start = time.perf_counter()
-            robot.observe()
-            sensing += time.perf_counter() - start
-    frame_s = sensing / frames
+    start = time.perf_counter()
+    for tick in range(ticks):
+        wander(robot, tick)
+    tick_s = (time.perf_counter() - start) / ticks
+    poses = walk_poses(robot, frames)
+    sensing = {backend: time_backend(robot, camera, backend, poses) for backend in backends}
     start = time.perf_counter()
     settled = settle(scene)
     return {
@@ -127,45 +161,57 @@ def measure(scene: Scene, camera: CameraConfig, frames: int, ticks: int, seed: i
         "geoms": int(robot.world.model.ngeom),
         "objects": len(scene.objects),
         "model_build_s": build_s,
-        "frames_per_s": 1.0 / frame_s,
         "ticks_per_s": 1.0 / tick_s,
         "settle_s": time.perf_counter() - start,
         "settle_issues": len(settled.issues),
-        "episode_sensing_s_frame_per_step": EPISODE_STEPS * frame_s,
-        "episode_sensing_s_frame_per_tick": EPISODE_STEPS * TICKS_PER_STEP * frame_s,
         "episode_ticking_s": EPISODE_STEPS * TICKS_PER_STEP * tick_s,
+        "sensing": sensing,
     }
 
 
 def main() -> None:
+    default_backends = ["numba", "mujoco"] if raycast.available() else ["mujoco"]
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3, help="generated homes to measure")
     parser.add_argument("--width", type=int, default=CameraConfig().width)
     parser.add_argument("--height", type=int, default=CameraConfig().height)
     parser.add_argument("--frames", type=int, default=200)
     parser.add_argument("--ticks", type=int, default=2000)
+    parser.add_argument(
+        "--backends", nargs="+", choices=["numba", "mujoco"], default=default_backends
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     camera = CameraConfig(width=args.width, height=args.height)
-    rows = [measure(s, camera, args.frames, args.ticks, i) for i, s in enumerate(homes(args.seeds))]
+    rows = [
+        measure(s, camera, args.backends, args.frames, args.ticks, i)
+        for i, s in enumerate(homes(args.seeds))
+    ]
     if args.json:
         print(json.dumps(rows, indent=1))
         return
     print(f"camera {camera.width}x{camera.height}, {camera.hfov_deg:g} deg; 500 steps = 5000 ticks")
-    print(f"{'scene':<24}{'geoms':>6}{'fps':>8}{'ticks/s':>9}{'settle s':>10}"
-          f"{'500 frames s':>14}{'5000 frames s':>15}")  # fmt: skip
+    print(f"{'scene':<24}{'geoms':>6}{'ticks/s':>9}{'settle s':>10}  {'backend':<8}{'fps':>7}"
+          f"{'first s':>9}{'500 frames s':>14}{'5000 frames s':>15}")  # fmt: skip
     for row in rows:
-        print(
-            f"{row['scene']:<24}{row['geoms']:>6}{row['frames_per_s']:>8.0f}"
-            f"{row['ticks_per_s']:>9.0f}{row['settle_s']:>10.2f}"
-            f"{row['episode_sensing_s_frame_per_step']:>14.2f}"
-            f"{row['episode_sensing_s_frame_per_tick']:>15.1f}"
+        head = (
+            f"{row['scene']:<24}{row['geoms']:>6}{row['ticks_per_s']:>9.0f}{row['settle_s']:>10.2f}"
         )
-    fps = statistics.median(row["frames_per_s"] for row in rows)
-    print(
-        f"median {fps:.0f} frames/s: one frame per step costs {EPISODE_STEPS / fps:.2f} s"
-        " of sensing per 500-step episode"
-    )
+        for sensed in row["sensing"].values():
+            print(
+                f"{head}  {sensed['backend']:<8}{sensed['frames_per_s']:>7.0f}"
+                f"{sensed['first_frame_s']:>9.3f}"
+                f"{sensed['episode_sensing_s_frame_per_step']:>14.2f}"
+                f"{sensed['episode_sensing_s_frame_per_tick']:>15.1f}"
+            )
+            head = " " * len(head)
+    for backend in args.backends:
+        fps = statistics.median(row["sensing"][backend]["frames_per_s"] for row in rows)
+        print(
+            f"{backend}: median {fps:.0f} frames/s, one frame per step costs"
+            f" {EPISODE_STEPS / fps:.2f} s of sensing per 500-step episode"
+            f" ({EPISODE_STEPS * TICKS_PER_STEP / fps:.1f} s at one frame per tick)"
+        )
 
 
 if __name__ == "__main__":
