@@ -109,6 +109,20 @@ def test_a_sighting_confirmed_on_the_move_interrupts_the_drive():
     )
 
 
+def test_two_wallets_side_by_side_are_verified_apart_and_the_right_one_found():
+    brown = Seen("wallet", (3.0, 1.35), {"color": "brown"})  # on the desk, pillar:4
+    black = Seen("wallet", (3.3, 1.35), {"color": "black"}, score=0.95)  # 0.3 m beside it
+    vlm = ScriptedVLM(scores=HOME_SCORES, target_attributes={"color": "brown"})
+    record, planner, _ = search([brown, black], vlm=vlm)
+    assert record.end_reason == "stop"
+    stop = next(d.text for d in planner.decisions if d.kind == "stop")
+    assert "brown" in stop and "black" not in stop
+    cfg = SearchConfig()
+    assert np.linalg.norm(record.poses()[-1, :2] - brown.xy) <= (
+        cfg.stop_radius + cfg.stop_tolerance + 0.5 / 20
+    )
+
+
 def test_speculative_execution_hides_the_pruning_behind_motion():
     far = Seen("wallet", (7.0, 5.35))  # on the tv stand, pillar:7
     speculative, _, _ = search([far])

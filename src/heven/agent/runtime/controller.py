@@ -139,22 +139,30 @@ class ReactiveController:
             self.current, self.status = command, ControlStatus.IDLE
 
     def _plan(self, pose: Pose2D) -> None:
+        """Plan to the current GoTo; when the obstacles marked after blocked motions cut the
+        robot off from it, forget them and plan on the map once more."""
         assert isinstance(self.current, GoTo)
-        goal = approach_region(self.grid, self.current.xy, self.current.radius)
         try:
-            path = self._path_from(pose.xy, goal)
+            path = self._path_from(pose.xy, self.current)
         except InputError as error:
-            log.info("no path to %s: %s", self.current.label or self.current.xy, error)
-            self.status = ControlStatus.UNREACHABLE
+            if not self._marked.any():
+                log.info("no path to %s: %s", self.current.label or self.current.xy, error)
+                self.status = ControlStatus.UNREACHABLE
+                return
+            log.info("no path to %s past the marked obstacles: forgetting them", self.current)
+            self._marked[:] = False
+            self.grid = self._base
+            self._plan(pose)
             return
         self.plans += 1
         self.follower.set_path(path, self.current.tolerance)
         self.status = ControlStatus.MOVING
 
-    def _path_from(self, xy: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """A shortest path (N, 2) from `xy` into `goal`; from a point off the free space (the
-        robot pressed against furniture, beyond the grid's snap distance) it leads first to
-        the nearest free cell. InputError if there is none."""
+    def _path_from(self, xy: np.ndarray, target: GoTo) -> np.ndarray:
+        """A shortest path (N, 2) from `xy` into the target's approach region; from a point off
+        the free space (the robot pressed against furniture, beyond the grid's snap distance)
+        it leads first to the nearest free cell. InputError if there is none."""
+        goal = approach_region(self.grid, target.xy, target.radius)
         try:
             return self.grid.shortest_path(xy, goal)
         except InputError:

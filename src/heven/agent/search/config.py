@@ -34,8 +34,10 @@ class SearchConfig:
     the offline VLM's factors are 0.85 per unread attribute, 0.7 for a differing detail).
     Close-range check: drive to `stop_radius` m of the candidate, or farther where the tilted
     camera would lose it at its height (an object on the floor or on a tall shelf), look at
-    it at each of `close_angles` (rad), merge the detections of the target category within
-    `match_radius` m of it (majority attributes) and verify the merged view; confirmed, drive
+    it at each of `close_angles` (rad), take the detections of the target category within
+    `match_radius` m of it, group them by object (views within `instance_radius` m of a
+    group's mean: two objects may lie side by side) and verify each group's merged view
+    (majority attributes); confirmed, drive
     to `stop_radius` of it (arriving within `stop_tolerance` m, so inside the 1 m success
     radius) and STOP. When the agent's map has no way that near, it tries
     `approach_fallbacks` (m) in turn.
@@ -65,7 +67,8 @@ class SearchConfig:
     look_angles: tuple[float, ...] = (0.0, 0.6, -0.6)
     close_angles: tuple[float, ...] = (0.0, 0.3, -0.3)
     match_radius: float = 0.4
-    revisit_radius: float = 0.5
+    instance_radius: float = 0.15
+    revisit_radius: float = 0.25
     view_height: float = 0.1
     view_margin: float = 0.05
     view_radius_max: float = 2.5

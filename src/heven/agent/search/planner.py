@@ -8,7 +8,8 @@
 3. Traverse the pruned sub-tree (`traversal.Traversal`): drive to each chosen leaf, look at it
    (several headings) and send each candidate of the target category to the VLM `verify`.
    A plausible candidate gets a close-range check: drive next to it, look again from a few
-   headings, merge the views (majority label and attributes) and verify; confirmed: STOP.
+   headings, merge the views of each object seen there (majority label and attributes) and
+   verify each; confirmed: STOP.
 4. While the robot moves, every camera frame's candidates go to the VLM (`watch`); a positive
    answer interrupts the drive for a close-range check of that candidate.
 5. An exhausted sub-tree: remove the visited leaves and prune again. With no leaf left, search
@@ -45,7 +46,7 @@ from heven.agent.runtime.effects import (
 )
 from heven.agent.search.config import SearchConfig
 from heven.agent.search.pruning import Pruned, prune
-from heven.agent.search.sightings import Sighting, merge, sightings
+from heven.agent.search.sightings import Sighting, group, merge, sightings
 from heven.agent.search.traversal import Choice, Traversal
 from heven.agent.search.viewpoint import CameraView
 from heven.agent.sst.model import SST, SSTNode
@@ -199,8 +200,9 @@ class SearchPlanner:
 
     def _close_check(self, sighting: Sighting, what: str) -> Generator[Effect, Any, bool]:
         """Close-range verification of a candidate: drive near enough to it (as near as the
-        camera still sees it at its height), look at it from a few headings, verify the
-        merged view; confirmed: drive inside the stop radius and return True."""
+        camera still sees it at its height), look at it from a few headings, verify the merged
+        views of each object seen there (two may lie side by side); confirmed: drive inside
+        the stop radius and return True."""
         cfg = self.config
         yield Mark("verifying")
         look = max(cfg.stop_radius, self._view_distance(sighting.z, 0.0))
@@ -219,8 +221,8 @@ class SearchPlanner:
                 for view in sightings(observation, self.category, cfg.min_detection_score)
                 if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
             ]
-        self._rejected.append(sighting.xy)
         if not views:
+            self._rejected.append(sighting.xy)
             away = float(np.linalg.norm(here - sighting.xy))
             self._note(
                 "verify",
@@ -228,20 +230,26 @@ class SearchPlanner:
                 f"(from {away:.1f} m)",
             )
             return False
-        merged = merge(views)
-        answer = yield Ask(lambda: self.vlm.verify(self.query, merged.view()), "verify")
-        if not self._positive(answer, cfg.close_confidence):
+        for one_object in group(views, cfg.instance_radius):
+            merged = merge(one_object)
+            answer = yield Ask(lambda m=merged: self.vlm.verify(self.query, m.view()), "verify")
+            if self._positive(answer, cfg.close_confidence):
+                break
+            self._rejected.append(merged.xy)
             confidence = f"{answer.confidence:.2f}" if answer.ok else answer.error
-            self._note("verify", f"{what}: close up, not the one asked for ({confidence})")
+            self._note(
+                "verify",
+                f"{what}: close up, {_described(merged)} is not the one asked for ({confidence})",
+            )
+        else:
             return False
         if np.linalg.norm(self.pose().xy - merged.xy) > cfg.stop_radius + cfg.stop_tolerance:
             yield Send(GoTo(merged.xy, cfg.stop_radius, "target", cfg.stop_tolerance))
             yield from _arrival()
         self._note(
             "stop",
-            f"STOP at {_xy(self.pose().xy)}: {merged.label} "
-            f"({', '.join(merged.attributes.values()) or 'no attributes read'}) confirmed at "
-            f"close range ({answer.confidence:.2f})",
+            f"STOP at {_xy(self.pose().xy)}: {_described(merged)} confirmed at close range "
+            f"({answer.confidence:.2f})",
         )
         return True
 
@@ -352,6 +360,11 @@ def _arrival() -> Generator[Effect, Any, Arrival]:
 def _rotate(vector: np.ndarray, angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
     return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1]])
+
+
+def _described(sighting: Sighting) -> str:
+    attributes = ", ".join(sighting.attributes.values()) or "no attributes read"
+    return f"{sighting.label} ({attributes})"
 
 
 def _xy(xy: np.ndarray) -> str:

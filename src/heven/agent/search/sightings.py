@@ -65,9 +65,27 @@ def merge(views: list[Sighting]) -> Sighting:
     for key in sorted({k for v in views for k in v.attributes}):
         values = Counter(v.attributes[key] for v in views if key in v.attributes)
         attributes[key] = values.most_common(1)[0][0]
-    xy = np.mean([v.xy for v in views], axis=0)
+    xy = _centre(views)
     z = float(np.mean([v.z for v in views]))
     return Sighting(xy, label, attributes, max(v.score for v in views), views[-1].time, z)
+
+
+def group(views: list[Sighting], radius: float) -> list[list[Sighting]]:
+    """Views of distinct objects apart: each view (best score first) joins the first group
+    whose mean position is within `radius` m, else starts one; largest groups first."""
+    groups: list[list[Sighting]] = []
+    for view in sorted(views, key=lambda v: -v.score):
+        near = (g for g in groups if np.linalg.norm(_centre(g) - view.xy) <= radius)
+        home = next(near, None)
+        if home is None:
+            groups.append([view])
+        else:
+            home.append(view)
+    return sorted(groups, key=len, reverse=True)
+
+
+def _centre(views: list[Sighting]) -> np.ndarray:
+    return np.mean([v.xy for v in views], axis=0)
 
 
 def _first(views: list[Sighting], label: str) -> int:

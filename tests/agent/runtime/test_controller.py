@@ -1,0 +1,41 @@
+"""The reactive controller's obstacle marks: they route around what blocked the robot, and
+are forgotten when they would cut the robot off from its goal."""
+
+import numpy as np
+from tests.mocks.grid_robot import floor_grid, open_floor
+
+from heven.agent.runtime.commands import CommandQueue, GoTo
+from heven.agent.runtime.controller import ControlStatus, ReactiveController
+from heven.core import MotionResult, Pose2D
+
+# A 6 m x 4 m floor with a 0.9 m wide corridor along y = 2 (free centres 0.5 m wide).
+CORRIDOR = open_floor(6.0, 4.0, [(0.0, 0.0, 6.0, 1.55), (0.0, 2.45, 6.0, 4.0)])
+
+
+def blocked_facing(controller: ReactiveController, pose: Pose2D) -> None:
+    controller.tick(pose)
+    controller.report(MotionResult(pose, 0.0, True, 0.0, 0.0))
+    controller.tick(pose)  # takes in the collision: marks the cells ahead and re-plans
+
+
+def test_marks_that_cut_the_robot_off_are_forgotten():
+    queue = CommandQueue()
+    controller = ReactiveController(floor_grid(CORRIDOR), queue)
+    queue.put(GoTo(np.array([5.5, 2.0]), 0.3), 0.0)
+    blocked_facing(controller, Pose2D(3.0, 2.0, 0.0))  # the mark ahead fills the corridor
+    assert controller.status is ControlStatus.MOVING
+    assert not controller._marked.any()  # forgotten: the plan is made on the map itself
+    assert controller.follower.path[-1][0] > 5.0
+    assert controller.replans == 1  # still counted: a real blockage ends as unreachable
+
+
+def test_marks_route_around_what_blocked_the_robot_where_there_is_room():
+    queue = CommandQueue()
+    controller = ReactiveController(floor_grid(open_floor(6.0, 4.0)), queue)
+    queue.put(GoTo(np.array([5.5, 2.0]), 0.3), 0.0)
+    blocked_facing(controller, Pose2D(3.0, 2.0, 0.0))
+    assert controller.status is ControlStatus.MOVING and controller._marked.any()
+    path = controller.follower.path  # from the robot (inside the mark) out and around it
+    ahead = np.array([3.2, 2.0])
+    onwards = path[np.linalg.norm(path - [3.0, 2.0], axis=1) > 0.5]
+    assert len(onwards) and min(np.linalg.norm(onwards - ahead, axis=1)) > 0.25
