@@ -83,3 +83,22 @@ def test_a_mat_is_floor_not_a_supporter():
 def test_config_rejects_bad_thresholds():
     with pytest.raises(ValueError, match="support margins"):
         SupportConfig(footprint_fraction=0.0)
+
+
+def test_a_tie_between_stacked_supporters_goes_to_the_one_on_top():
+    cabinet = entity(1, "cabinet", (0, 0, 0.45), (1.2, 0.6, 0.9))
+    counter = entity(2, "counter", (0, 0, 0.91), (1.2, 0.6, 0.02))  # a slab on the cabinet
+    mug = entity(3, "mug", (0.2, 0, 0.97), (0.1, 0.1, 0.1))
+    # the tops differ by 2 cm (a tie); the counter rests on the cabinet, the mug on the counter
+    assert support_parents([cabinet, counter, mug], CONFIG) == [None, 0, 1]
+    assert support_parents([counter, cabinet, mug], CONFIG) == [1, None, 0]
+
+
+def test_a_partial_supporter_is_furniture_sized():
+    counter = entity(1, "counter", (0, 0, 1.1), (1.2, 0.5, 0.02))  # its base was not seen
+    shaker = entity(2, "pepper_shaker", (1.0, 0, 1.035), (0.06, 0.06, 0.11))
+    stand = entity(3, "tv_stand", (0, 1.6, 0.52), (1.0, 0.4, 1.04))
+    # the shaker's top is at the counter's bottom, 0.7 m away: not a supporter of a slab
+    assert support_parents([counter, shaker], CONFIG) == [None, None]
+    # furniture whose top matches is (a partial box of the counter's own base, say)
+    assert support_parents([counter, shaker, stand], CONFIG)[0] == 2

@@ -11,13 +11,17 @@ Containment (shelves, cabinets, drawers: a label holding one of `container_words
 centroid lies inside o_i's box grown by `footprint_margin`, and the footprint test holds.
 Partial supporters: a table seen from one side gets a box of that side only, and objects on
 its far half fail the footprint test. An object off the floor (bottom above
-`min_support_height`) that no candidate passes is given the supporter whose top matches its
-bottom (the height test) and whose footprint is horizontally nearest, within `partial_reach`.
+`min_support_height`) that no candidate passes is given the furniture-sized supporter (the
+partial boxes are furniture's) whose top matches its bottom (the height test) and whose
+footprint is horizontally nearest, within `partial_reach`. Small objects are never such
+guesses: a counter slab or a cabinet whose base was not seen (imported AI2-THOR kitchens have
+both) would otherwise be put on a pepper shaker a metre away whose top is at that height.
 
 Each object gets at most one supporter: among the candidates, the one with the highest top
 (the surface it rests on; a container counts at its bottom for the objects it holds), ties
-within `same_height` going to the largest base area. Following supporters down gives each
-object's bottommost supporter: the key entity of its pillar.
+within `same_height` going to the one on top of a stack (a 2 cm counter slab on a cabinet
+ties with the cabinet; the mug is on the slab), then to the largest base area. Following
+supporters down gives each object's bottommost supporter: the key entity of its pillar.
 
 Roots (objects that nothing supports) are key entities when they are furniture-sized (base
 area >= `key_min_area` or height >= `key_min_height`), or when they support something. The
@@ -130,6 +134,7 @@ def _partial_supporter(entities: Sequence[Entity], j: int, config: SupportConfig
         for i, lower in enumerate(entities)
         if i != j
         and lower.box.top_z >= config.min_support_height
+        and is_key_sized(lower, config)
         and _rests_on_top(lower, upper, config)
     ]
     near = [(d, i) for d, i in near if d <= config.partial_reach]
@@ -158,7 +163,12 @@ def supporter_of(entities: Sequence[Entity], j: int, config: SupportConfig) -> i
         for i in candidates
         if _resting_height(entities[i], upper, config) >= highest - config.same_height
     ]
-    return max(level, key=lambda i: (entities[i].box.footprint_area, -i))
+    on_top = [
+        i
+        for i in level
+        if not any(k != i and supports(entities[i], entities[k], config) for k in level)
+    ]
+    return max(on_top or level, key=lambda i: (entities[i].box.footprint_area, -i))
 
 
 def support_parents(entities: Sequence[Entity], config: SupportConfig) -> list[int | None]:
