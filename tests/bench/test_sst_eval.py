@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.conftest import box
 
 from heven.agent.mapping.rooms import segment_rooms
 from heven.agent.sst.build import build_sst
@@ -124,3 +125,83 @@ def test_imported_procthor_house_support_comes_from_the_house_file():
     assert support["relations_truth"] == support["relations_predicted"] == 15
     assert support["precision"] == support["recall"] == 1.0
     assert result["pillar_purity"] == 1.0
+
+
+def _kitchen(make_room):
+    """A counter slab (top 0.92 m) on a cabinet (0-0.9 m), as AI2-THOR kitchens build them: a
+    mug on the counter, a pen (1 cm thick) on it, a plate inside the cabinet."""
+    on_counter = {"furniture": "counter", "relation": "on", "surface": "top"}
+    return make_room(
+        furniture=[
+            {
+                "id": "cabinet",
+                "category": "cabinet",
+                "box": box((3.0, 0.4, 0.45), (1.2, 0.6, 0.9)),
+                "container": "cabinet",
+                "surfaces": [{"name": "level_1", "z": 0.1, "relation": "in"}],
+            },
+            {
+                "id": "counter",
+                "category": "counter",
+                "box": box((3.0, 0.4, 0.91), (1.2, 0.6, 0.02)),
+                "surfaces": [{"name": "top", "z": 0.92}],
+            },
+        ],
+        objects=[
+            {
+                "id": "mug",
+                "category": "mug",
+                "box": box((2.8, 0.4, 0.97), (0.1, 0.1, 0.1)),
+                "support": on_counter,
+            },
+            {
+                "id": "pen",
+                "category": "pen",
+                "box": box((3.3, 0.4, 0.925), (0.15, 0.01, 0.01)),
+                "support": on_counter,
+            },
+            {
+                "id": "plate",
+                "category": "plate",
+                "box": box((3.0, 0.4, 0.11), (0.2, 0.2, 0.02)),
+                "support": {"furniture": "cabinet", "relation": "in", "surface": "level_1"},
+            },
+        ],
+    )
+
+
+def test_furniture_on_furniture_the_object_is_judged_on_the_furniture_under_it(make_room):
+    scene = _kitchen(make_room)
+    grid, rooms = agent_maps(scene)
+    seen = [e for e in perfect_entities(scene) if e.label not in ("pen", "plate")]  # missed
+    sst = build_sst(seen, grid, rooms, JoinVLM())
+    # the SST's chain: mug -> counter -> cabinet; the pillar is keyed by the cabinet
+    (pillar,) = sst.of_kind("pillar")
+    assert pillar.key.label == "cabinet"
+    assert sorted(m.label for m in pillar.members) == ["counter", "mug"]
+    result = evaluate_sst(scene, sst)
+    support = result["support"]
+    # judged on the counter (the first furniture down the chain), not the bottommost cabinet
+    assert (support["relations_predicted"], support["correct"]) == (1, 1)
+    assert support["precision"] == support["recall"] == 1.0
+    assert support["recall_all"] == pytest.approx(1 / 3)
+    assert support["missed"] == {
+        "object_undetected": 2,
+        "object_undetected_in": 1,  # the plate in the cabinet
+        "object_undetected_thin": 1,  # the pen
+        "furniture_undetected": 0,
+        "wrong_supporter": 0,
+    }
+    assert result["pillar_purity"] == 1.0  # the mug is on the pillar's furniture (its counter)
+
+
+def test_an_object_on_a_mislabelled_counter_is_judged_on_the_cabinet_under_it(make_room):
+    scene = _kitchen(make_room)
+    grid, rooms = agent_maps(scene)
+    seen = perfect_entities(scene, relabel={"counter": "desk"})
+    seen = [e for e in seen if e.label in ("cabinet", "desk", "mug")]
+    support = evaluate_sst(scene, build_sst(seen, grid, rooms, JoinVLM()))["support"]
+    # the chain mug -> "desk" (matches nothing) -> cabinet: the first furniture is the cabinet
+    assert (support["relations_predicted"], support["correct"]) == (1, 0)
+    assert support["relations_detected"] == 0  # the counter was not found
+    assert support["missed"]["furniture_undetected"] == 1 and support["recall_all"] == 0.0

@@ -5,16 +5,26 @@ Matching: each SST entity (key entity or member) is matched to at most one scene
 IoU >= 0.1 or the entity's centre inside the element's box grown by 0.1 m; greedy by IoU.
 
 Support. The truth's relations are the scene's `support` fields (furniture -> small object;
-an imported ProcTHOR house carries them from the house file's receptacles). The SST's
-relations are recomputed from its entities with the builder's support rule; each names the
-bottommost supporter, as the scene records only furniture -> object. Precision: among the
-SST's relations whose supported entity matched a scene small object, the share whose
-supporter matched that object's true furniture. Recall: among the truth's relations whose two
-ends were both matched (perception found them), the share the SST holds; `recall_all` divides
-by every truth relation instead (perception misses included).
+an imported ProcTHOR or AI2-THOR house carries them from the house file's receptacles). The
+SST's relations are recomputed from its entities with the builder's support rule. The scene
+records only furniture -> object (an object on a plate is recorded on the plate's furniture),
+while the SST's support chains may pass through other objects and, in imported houses, through
+furniture standing on furniture (a counter slab on cabinets, a drawer on a drawer). So the
+SST's supporter of an object is the first entity down its chain that matched a piece of the
+scene's furniture (the bottommost supporter when none did; it counts as wrong). Precision:
+among the SST's relations whose supported entity matched a scene small object, the share whose
+supporter is that object's true furniture. Recall: among the truth's relations whose two ends
+were both matched (perception found them), the share the SST holds; `recall_all` divides by
+every truth relation instead. The truth relations not held are split into `missed`:
+"object_undetected" (the object matched no entity; of them `object_undetected_in` were held
+inside furniture, a drawer, cabinet or shelf, and `object_undetected_thin` are thinner than
+`THIN` = 2 cm, pens, pencils, credit cards), "furniture_undetected" (the object was found, its
+furniture was not) and "wrong_supporter" (both found, the SST holds another supporter).
 
 Pillar purity: over the members (matched to a small object) of pillars whose key entity
-matched a piece of furniture, the share whose true support is that furniture.
+matched a piece of furniture, the share whose true support is the pillar's furniture: its key
+entity or a member that matched furniture (a counter slab resting on the cabinet that keys
+the pillar).
 Room / area assignment accuracy: over pillars whose key entity matched furniture with a room,
 the share whose true room is the majority true room of their SST room (area).
 """
@@ -33,6 +43,9 @@ from heven.bench.eval_perception import PerceptionEvalConfig, match_objects
 from heven.bench.explore_run import explore_scene
 from heven.core import VLM, Box3D
 from heven.world.scene import Scene
+
+THIN = 0.02
+"""m: a small object whose smallest side is below this is "thin" in the miss counts."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,15 +80,18 @@ def match_entities(scene: Scene, entities: Sequence[Entity]) -> dict[str, _Eleme
 
 
 def evaluate_support(scene: Scene, sst: SST, config: SSTConfig | None = None) -> dict:
-    """Support precision, recall and recall_all with their counts (module docstring)."""
+    """Support precision, recall and recall_all with their counts, and why the truth
+    relations not held were missed (module docstring)."""
     config = config or SSTConfig()
     entities = sst.entities()
     matched = match_entities(scene, entities)
     parents = support_parents(entities, config.support)
-    predicted: dict[str, str] = {}  # supported entity id -> bottommost supporter id
+    predicted: dict[str, str] = {}  # supported entity id -> its supporter (module docstring)
     for j, parent in enumerate(parents):
         if parent is not None:
-            predicted[entities[j].id] = entities[bottommost(j, parents)].id
+            predicted[entities[j].id] = entities[
+                _furniture_supporter(j, parents, entities, matched)
+            ].id
     judged = correct = 0
     for child, supporter in predicted.items():
         truth = matched.get(child)
@@ -88,6 +104,23 @@ def evaluate_support(scene: Scene, sst: SST, config: SSTConfig | None = None) ->
     relations = [o for o in scene.objects if o.support is not None]
     detected = [o for o in relations if o.id in by_element and o.support.furniture in by_element]
     held = sum(predicted.get(by_element[o.id]) == by_element[o.support.furniture] for o in detected)
+    missed = Counter()
+    for o in relations:
+        if o.id not in by_element:
+            missed["object_undetected"] += 1
+            missed["object_undetected_in"] += o.support.relation == "in"
+            missed["object_undetected_thin"] += min(o.box.size) < THIN
+        elif o.support.furniture not in by_element:
+            missed["furniture_undetected"] += 1
+        elif predicted.get(by_element[o.id]) != by_element[o.support.furniture]:
+            missed["wrong_supporter"] += 1
+    kinds = (
+        "object_undetected",
+        "object_undetected_in",
+        "object_undetected_thin",
+        "furniture_undetected",
+        "wrong_supporter",
+    )
     return {
         "relations_truth": len(relations),
         "relations_detected": len(detected),
@@ -97,7 +130,22 @@ def evaluate_support(scene: Scene, sst: SST, config: SSTConfig | None = None) ->
         "recall_all": _ratio(held, len(relations)),
         "correct": correct,
         "held": held,
+        "missed": {kind: missed[kind] for kind in kinds},
     }
+
+
+def _furniture_supporter(
+    index: int, parents: Sequence[int | None], entities: Sequence[Entity], matched: dict
+) -> int:
+    """The first supporter down entity `index`'s chain that matched scene furniture, else its
+    bottommost supporter."""
+    node = parents[index]
+    while node is not None:
+        truth = matched.get(entities[node].id)
+        if truth is not None and truth.furniture:
+            return node
+        node = parents[node]
+    return bottommost(index, parents)
 
 
 def _majority_accuracy(groups: dict[str, list[str]]) -> tuple[int, int]:
@@ -119,11 +167,14 @@ def evaluate_sst(scene: Scene, sst: SST, config: SSTConfig | None = None) -> dic
         key = matched.get(pillar.key.id) if pillar.key is not None else None
         if key is None or not key.furniture:
             continue
+        furniture = {key.id} | {
+            matched[m.id].id for m in pillar.members if m.id in matched and matched[m.id].furniture
+        }
         for member in pillar.members:
             truth = matched.get(member.id)
             if truth is not None and not truth.furniture:
                 members += 1
-                pure += truth.support == key.id
+                pure += truth.support in furniture
         if key.room is None:
             continue
         area = sst.parent(pillar.id)
