@@ -1,30 +1,29 @@
 """Depth-camera ray casting of a MuJoCo model's boxes and planes, compiled with numba.
 
-What it computes is what `mujoco.mj_ray` computes for every pixel (nearest hit at ray
-parameter t >= 0 along a unit-depth direction, so t is the z-depth), but a frame is cast face
-by face instead of ray by ray: each box contributes its six rectangular faces, a plane geom
-its one front face. For each face facing the camera (a plane is hit from its front side
-only, as in MuJoCo; a box from outside only through a face turned towards the camera, and
-from inside, where MuJoCo reports the exit face, through all six), the face is clipped to the
-half-space in front of the camera and projected, and only the pixels of its projected
-bounding rectangle (one pixel of margin) are tested: ray/plane parameter t, then whether the
-hit lies inside the rectangle. The nearest hit per pixel wins. Faces entirely beyond the
-depth cutoff are skipped: every hit on them would read "no measurement" anyway, and they
-cannot hide anything nearer. The test inside the rectangle is exact, so the projection only
-bounds which pixels are tried.
+Per pixel it computes what `mujoco.mj_ray` computes for box and plane geoms: the nearest hit
+at ray parameter t >= 0 along a unit-depth direction, so t is the z-depth. But a frame is cast
+face by face instead of ray by ray: a box contributes its six rectangular faces, a plane geom
+its one front face. A face is tried only if it can be hit: a plane from its front side only
+(as in MuJoCo), a box from outside only through a face turned towards the camera, from inside
+(where MuJoCo reports the exit face) through all six. The face is clipped to the half-space in
+front of the camera and projected, and the pixels of its projected bounding rectangle (plus
+one pixel of margin) are tested: ray/plane parameter t, then whether the hit lies inside the
+rectangle. The nearest hit per pixel wins. The test inside the rectangle is exact, so the
+projection only bounds which pixels are tried.
+
+A hit beyond max_depth reads "no measurement" whatever lies behind it, as does no hit, so a
+face whose nearest corner is beyond max_depth is skipped (the z-depth over a planar face is
+smallest at a corner): every hit on it would read nothing and it hides nothing nearer.
 
 Geometry is taken once, from an `MjData` after `mj_kinematics`: the scene is static while
 sensing (the camera's own MjData never moves; see `sensor.DepthCamera`). Geoms of an excluded
-body, and geoms `mj_ray` ignores (alpha 0 without a material), are left out. A model with any
-other ray-visible geom type (sphere, cylinder, mesh, ...) is refused with `UnsupportedGeometry`,
-so the caller can fall back to `mj_multiRay`.
+body, and geoms `mj_ray` ignores (alpha 0 without a material, or an alpha-0 material), are
+left out. A model with any other ray-visible geom type (sphere, cylinder, mesh, ...) is
+refused with `UnsupportedGeometry`, so the caller can fall back to `mj_multiRay`.
 
 numba is an optional dependency: `available()` says whether it imports; the kernel is
-compiled on first use (cached on disk by numba).
-
-A hit beyond max_depth reads "no measurement" whatever lies behind it, as does no hit, so
-faces whose nearest corner is beyond max_depth are skipped (the z-depth over a planar face is
-smallest at a corner).
+compiled on first use (about 5 s) and cached on disk by numba (later processes load it in
+well under a second). It releases the GIL while it runs.
 """
 
 from __future__ import annotations
@@ -171,6 +170,9 @@ class FaceCaster:
         i = intrinsics
         self._xs = (np.arange(i.width) - i.cx) / i.fx  # ray x per column, as ray_directions
         self._ys = (np.arange(i.height) - i.cy) / i.fy  # ray y per row
+        # the farthest a hit within max_depth can be from the camera (corner pixels' rays)
+        longest = np.sqrt(1.0 + (self._xs**2).max() + (self._ys**2).max())
+        self._reach = self.max_depth * float(longest)
         n = i.width * i.height
         self._t = np.empty(n, dtype=np.float64)
         self._geom = np.empty(n, dtype=np.int32)
@@ -202,6 +204,7 @@ class FaceCaster:
             self._ys,
             self.min_depth,
             self.max_depth,
+            self._reach,
             self.instance,
             self._t,
             self._geom,
@@ -219,7 +222,7 @@ def _kernel():
     def cast(
         rotation, origin, center, axis1, axis2, normal, half1, half2, geom_of, solid,
         box_center, box_rotation, box_half, inside, fx, fy, cx, cy, xs, ys, min_depth,
-        max_depth, instance, t_best, geom, depth, ids,
+        max_depth, reach, instance, t_best, geom, depth, ids,
     ):  # fmt: skip
         width, height = xs.shape[0], ys.shape[0]
         t_best[:] = np.inf
@@ -242,6 +245,19 @@ def _kernel():
             s = solid[f]
             if facing <= 0.0 and (s < 0 or not inside[s]):
                 continue
+            # cheap bounds first: the face lies within `radius` of its centre, so its z-depths
+            # are within `radius` of the centre's, and a hit in range is at most `reach` away
+            h1, h2 = half1[f], half2[f]
+            radius = np.sqrt(h1 * h1 + h2 * h2)
+            ahead, distance2 = 0.0, 0.0
+            for m in range(3):
+                d = center[f, m] - origin[m]
+                ahead += d * rotation[m, 2]
+                distance2 += d * d
+            if ahead + radius < 0.0 or ahead - radius > max_depth:
+                continue
+            if distance2 > (reach + radius) * (reach + radius):
+                continue
             # the face in the camera frame: centre p, axes a, bb, normal n
             for k in range(3):
                 p[k] = a[k] = bb[k] = n[k] = 0.0
@@ -250,7 +266,6 @@ def _kernel():
                     a[k] += rotation[m, k] * axis1[f, m]
                     bb[k] += rotation[m, k] * axis2[f, m]
                     n[k] += rotation[m, k] * normal[f, m]
-            h1, h2 = half1[f], half2[f]
             zmin = np.inf
             for c in range(4):
                 s1 = h1 if c == 0 or c == 1 else -h1

@@ -92,20 +92,23 @@ class CameraConfig:
 
 
 def world_from_camera(pose: Pose2D, config: CameraConfig) -> np.ndarray:
-    """(4, 4) transform from the camera frame (x right, y down, z forward) to the world."""
+    """(4, 4) transform from the camera frame (x right, y down, z forward) to the world.
+
+    Columns: right = (sin yaw, -cos yaw, 0), forward = (cos tilt cos yaw, cos tilt sin yaw,
+    -sin tilt), down = forward x right, written out (np.cross costs more than the frame)."""
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
     ct, st = math.cos(math.radians(config.tilt_deg)), math.sin(math.radians(config.tilt_deg))
-    forward = np.array([ct * c, ct * s, -st])
-    right = np.array([s, -c, 0.0])
-    down = np.cross(forward, right)
-    transform = np.eye(4)
-    transform[:3, 0], transform[:3, 1], transform[:3, 2] = right, down, forward
-    transform[:3, 3] = [
-        pose.x + config.mount_forward * c,
-        pose.y + config.mount_forward * s,
-        config.mount_height,
-    ]
-    return transform
+    fx, fy, fz = ct * c, ct * s, -st
+    rx, ry = s, -c
+    down = (-fz * ry, fz * rx, fx * ry - fy * rx)
+    return np.array(
+        [
+            [rx, down[0], fx, pose.x + config.mount_forward * c],
+            [ry, down[1], fy, pose.y + config.mount_forward * s],
+            [0.0, down[2], fz, config.mount_height],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 @dataclass(frozen=True)
