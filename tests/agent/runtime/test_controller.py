@@ -5,7 +5,7 @@ import numpy as np
 from tests.mocks.grid_robot import floor_grid, open_floor
 
 from heven.agent.runtime.commands import CommandQueue, GoTo
-from heven.agent.runtime.controller import ControlStatus, ReactiveController
+from heven.agent.runtime.controller import ControlStatus, ReactiveController, approach_region
 from heven.core import MotionResult, Pose2D
 
 # A 6 m x 4 m floor with a 0.9 m wide corridor along y = 2 (free centres 0.5 m wide).
@@ -39,3 +39,21 @@ def test_marks_route_around_what_blocked_the_robot_where_there_is_room():
     ahead = np.array([3.2, 2.0])
     onwards = path[np.linalg.norm(path - [3.0, 2.0], axis=1) > 0.5]
     assert len(onwards) and min(np.linalg.norm(onwards - ahead, axis=1)) > 0.25
+
+
+def test_the_approach_to_a_point_by_a_pocket_is_the_floor_the_robot_can_reach():
+    # A sofa (y 2.0-2.6) with a walled-in pocket behind it (y > 2.6, between x 1.9 and 4.1).
+    walls = [(2.0, 2.0, 4.0, 2.6), (1.8, 2.6, 1.9, 4.0), (4.1, 2.6, 4.2, 4.0)]
+    grid = floor_grid(open_floor(6.0, 4.0, walls))
+    point, start = np.array([3.0, 2.5]), np.array([3.0, 1.0])
+    anywhere = approach_region(grid, point, 0.3)
+    reachable = approach_region(grid, point, 0.3, start)
+    centre_y = grid.origin[1] + (np.indices(grid.shape)[0] + 0.5) * grid.resolution
+    assert anywhere.any() and (centre_y[anywhere] > 2.6).all()  # only the pocket is nearest
+    assert reachable.any() and (centre_y[reachable] < 2.0).all()  # the sofa's front instead
+    labels = grid.components()
+    row, col = grid.to_cell(start)
+    assert (labels[reachable] == labels[row, col]).all()
+    # floor more than APPROACH_SLACK beyond the nearest does not stand in for it
+    far = approach_region(grid, np.array([3.0, 3.6]), 0.3, start)
+    assert not far.any()

@@ -58,13 +58,31 @@ class ControllerConfig:
         return 1.0 / self.rate
 
 
-def approach_region(grid: FloorGrid, xy: np.ndarray, radius: float) -> np.ndarray:
+#: m: when the floor nearest to a GoTo's point is cut off from the robot (a pocket behind the
+#: furniture), reachable floor at most this much farther from the point stands in for it.
+APPROACH_SLACK = 0.5
+
+
+def approach_region(
+    grid: FloorGrid, xy: np.ndarray, radius: float, start: np.ndarray | None = None
+) -> np.ndarray:
     """(H, W) bool: the free cells within `radius` m of the point `xy` (2,), or, when no free
     cell is that close (a point inside furniture), within the nearest free cell's distance plus
-    two cells."""
-    nearest = grid.nearest_free(xy)
-    reach = max(radius, float(np.linalg.norm(nearest - xy)) + 2 * grid.resolution)
-    return grid.success_region(xy, reach)
+    two cells. With `start` (2,), the cells connected to it: where none lies within that
+    reach, those within APPROACH_SLACK m beyond it (else none: the point is unreachable)."""
+    rows, cols = np.indices(grid.shape)
+    centres_x = grid.origin[0] + (cols + 0.5) * grid.resolution
+    centres_y = grid.origin[1] + (rows + 0.5) * grid.resolution
+    distance = np.where(grid.free, np.hypot(centres_x - xy[0], centres_y - xy[1]), np.inf)
+    reach = max(radius, float(distance.min()) + 2 * grid.resolution)
+    if start is None:
+        return distance <= reach
+    labels = grid.components()
+    row, col = grid.to_cell(grid.nearest_free(start))
+    connected = np.where(labels == labels[row, col], distance, np.inf)
+    if float(connected.min()) > reach:
+        reach = min(float(connected.min()) + 2 * grid.resolution, reach + APPROACH_SLACK)
+    return connected <= reach
 
 
 class ControlStatus(enum.Enum):
@@ -162,7 +180,7 @@ class ReactiveController:
         """A shortest path (N, 2) from `xy` into the target's approach region; from a point off
         the free space (the robot pressed against furniture, beyond the grid's snap distance)
         it leads first to the nearest free cell. InputError if there is none."""
-        goal = approach_region(self.grid, target.xy, target.radius)
+        goal = approach_region(self.grid, target.xy, target.radius, xy)
         try:
             return self.grid.shortest_path(xy, goal)
         except InputError:

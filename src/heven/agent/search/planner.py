@@ -311,11 +311,13 @@ class SearchPlanner:
 
     def _leaf_distance(self, leaf_id: str) -> float:
         leaf = self.sst.node(leaf_id)
-        return self._geodesic(approach_region(self.grid, leaf.center, self._leaf_radius(leaf)))
+        region = approach_region(self.grid, leaf.center, self._leaf_radius(leaf), self.pose().xy)
+        return self._geodesic(region)
 
     def _node_distance(self, node_id: str) -> float:
         center = self.sst.node(node_id).center
-        return self._geodesic(approach_region(self.grid, center, self._room_radius()))
+        region = approach_region(self.grid, center, self._room_radius(), self.pose().xy)
+        return self._geodesic(region)
 
     def _geodesic(self, region: np.ndarray) -> float:
         """m from the robot to a region of the grid; from off the free space (pressed against

@@ -1,8 +1,10 @@
 """Candidates of the target category in an observation, located in the world.
 
 A detection whose label is the target category (and whose score is high enough) is a
-candidate; its position is the median of its back-projected mask pixels, xy and height z in
-metres.
+candidate; its position, xy and height z in metres, is the middle of its back-projected mask
+pixels: halfway between their 10th and 90th percentiles along each axis. (Their median leans
+towards the camera: the near side of an object takes more pixels; the percentiles drop the
+stray pixels at the mask's edge.)
 """
 
 from __future__ import annotations
@@ -41,7 +43,8 @@ def sightings(observation: Observation, category: str | None, min_score: float) 
         points = backproject(detection.mask, frame.depth, frame.intrinsics, frame.world_from_camera)
         if len(points) == 0:
             continue
-        middle = np.median(points, axis=0)
+        low, high = np.percentile(points, [10.0, 90.0], axis=0)
+        middle = (low + high) / 2.0
         found.append(
             Sighting(
                 middle[:2],
