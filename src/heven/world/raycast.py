@@ -300,23 +300,27 @@ def _kernel():
             col1 = min(width - 1, int(np.ceil(min(umax, width + 1.0))) + 1)
             row0 = max(0, int(np.floor(max(vmin, -2.0))) - 1)
             row1 = min(height - 1, int(np.ceil(min(vmax, height + 1.0))) + 1)
+            # per pixel (x, y, 1): t = offset / (n . ray); the hit's face coordinates are
+            # t (a . ray) - a . p and t (bb . ray) - bb . p, each linear in x along a row
             offset = n[0] * p[0] + n[1] * p[1] + n[2] * p[2]
+            pa = a[0] * p[0] + a[1] * p[1] + a[2] * p[2]
+            pb = bb[0] * p[0] + bb[1] * p[1] + bb[2] * p[2]
             g = geom_of[f]
             for row in range(row0, row1 + 1):
                 y = ys[row]
+                kn, ka, kb = n[1] * y + n[2], a[1] * y + a[2], bb[1] * y + bb[2]
                 base = row * width
                 for col in range(col0, col1 + 1):
                     x = xs[col]
-                    denominator = n[0] * x + n[1] * y + n[2]
+                    denominator = n[0] * x + kn
                     if denominator == 0.0:
                         continue
                     t = offset / denominator
                     if t < 0.0 or t >= t_best[base + col]:
                         continue
-                    q0, q1, q2 = t * x - p[0], t * y - p[1], t - p[2]
-                    if abs(q0 * a[0] + q1 * a[1] + q2 * a[2]) > h1:
+                    if abs(t * (a[0] * x + ka) - pa) > h1:
                         continue
-                    if abs(q0 * bb[0] + q1 * bb[1] + q2 * bb[2]) > h2:
+                    if abs(t * (bb[0] * x + kb) - pb) > h2:
                         continue
                     t_best[base + col] = t
                     geom[base + col] = g
