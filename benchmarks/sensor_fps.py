@@ -141,6 +141,23 @@ def time_backend(robot: SimRobot, camera: CameraConfig, backend: str, poses: lis
     }
 
 
+def compare_backends(robot: SimRobot, camera: CameraConfig, poses: list) -> dict:
+    """Pixels on which the numba and mujoco backends disagree over `poses`: NaN pattern,
+    depth by more than 1e-4 m where both measured, instance id."""
+    fast = DepthCamera(robot.world, dataclasses.replace(camera, backend="numba"))
+    slow = DepthCamera(robot.world, dataclasses.replace(camera, backend="mujoco"))
+    counts = {"pixels": 0, "nan_pattern": 0, "depth_1e-4": 0, "instance": 0}
+    for pose in poses:
+        (a, a_ids), (b, b_ids) = fast.capture(pose, 0.0), slow.capture(pose, 0.0)
+        nan_a, nan_b = np.isnan(a.depth), np.isnan(b.depth)
+        both = ~nan_a & ~nan_b
+        counts["pixels"] += a.depth.size
+        counts["nan_pattern"] += int((nan_a != nan_b).sum())
+        counts["depth_1e-4"] += int((np.abs(a.depth - b.depth)[both] > 1e-4).sum())
+        counts["instance"] += int((a_ids.ids != b_ids.ids).sum())
+    return counts
+
+
 def measure(
     scene: Scene, camera: CameraConfig, backends: list[str], frames: int, ticks: int, seed: int
 ) -> dict:
@@ -154,6 +171,9 @@ def measure(
     tick_s = (time.perf_counter() - start) / ticks
     poses = walk_poses(robot, frames)
     sensing = {backend: time_backend(robot, camera, backend, poses) for backend in backends}
+    compared = None
+    if {"numba", "mujoco"} <= set(backends):
+        compared = compare_backends(robot, camera, poses)
     start = time.perf_counter()
     settled = settle(scene)
     return {
@@ -166,6 +186,7 @@ def measure(
         "settle_issues": len(settled.issues),
         "episode_ticking_s": EPISODE_STEPS * TICKS_PER_STEP * tick_s,
         "sensing": sensing,
+        "backends_disagree": compared,
     }
 
 
@@ -205,6 +226,14 @@ def main() -> None:
                 f"{sensed['episode_sensing_s_frame_per_tick']:>15.1f}"
             )
             head = " " * len(head)
+    compared = [row["backends_disagree"] for row in rows if row["backends_disagree"]]
+    if compared:
+        total = {key: sum(c[key] for c in compared) for key in compared[0]}
+        print(
+            f"numba vs mujoco on the same {total['pixels']} pixels: NaN pattern differs on"
+            f" {total['nan_pattern']}, depth by > 1e-4 m on {total['depth_1e-4']},"
+            f" instance id on {total['instance']}"
+        )
     for backend in args.backends:
         fps = statistics.median(row["sensing"][backend]["frames_per_s"] for row in rows)
         print(
