@@ -159,3 +159,16 @@ def test_faces_beyond_the_depth_range_are_not_measured_but_still_occlude_nothing
     assert not instances.mask(SceneElement("wall", "east")).any()
     assert np.nanmax(frame.depth) <= 4.0 and instances.mask(SceneElement("floor", "floor")).any()
     assert math.isnan(frame.depth[0, 12])  # top row: the wall beyond range
+
+
+def test_without_numba_auto_runs_mj_multiray_and_numba_is_refused(monkeypatch):
+    from heven.world import raycast
+
+    monkeypatch.setattr(raycast, "available", lambda: False)
+    world = build_world_model(walled_room(6.0, 4.0))
+    camera = DepthCamera(world, CameraConfig(width=33, height=25, tilt_deg=0.0))
+    assert camera.backend == "mujoco"
+    frame, _ = camera.capture(Pose2D(2.0, 2.0, 0.0), 0.0)
+    assert frame.depth[12, 16] == pytest.approx(3.8, abs=1e-6)  # east wall's face at x 5.95
+    with pytest.raises(InputError, match="numba"):
+        DepthCamera(world, CameraConfig(backend="numba"))
