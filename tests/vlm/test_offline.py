@@ -30,7 +30,7 @@ def vlm(offline_backend):
         (
             "find my small brown leather wallet with a zip",
             "wallet",
-            {"color": "brown", "material": "leather", "detail": "small, with a zip"},
+            {"color": "brown", "material": "leather", "detail": "with a zip"},
         ),
         ("Where are my keys?", "keys", {}),
         ("my phone, I left it in the kitchen", "cellphone", {}),
@@ -141,8 +141,9 @@ def test_verify_compares_the_content_words_of_details(vlm, wanted, seen, agree):
     assert answer.confidence == pytest.approx(1.0 if agree else 0.7)
 
 
-def test_a_reading_that_holds_the_other_agrees(vlm):
-    assert vlm.verify("my navy blue hat", ObjectView("hat", {"color": "blue"})).confidence == 1.0
+def test_what_was_seen_must_show_all_that_was_asked_for(vlm):
+    assert vlm.verify("my blue hat", ObjectView("hat", {"color": "navy blue"})).confidence == 1.0
+    assert vlm.verify("my rose gold watch", ObjectView("watch", {"color": "gold"})).confidence < 0.5
     assert vlm.verify("my blue hat", ObjectView("hat", {"color": "red"})).confidence < 0.5
 
 

@@ -9,6 +9,7 @@ stray pixels at the mask's edge.)
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -74,16 +75,28 @@ def merge(views: list[Sighting]) -> Sighting:
 
 
 def group(views: list[Sighting], radius: float) -> list[list[Sighting]]:
-    """Views of distinct objects apart: each view (best score first) joins the first group
-    whose mean position is within `radius` m, else starts one; largest groups first."""
+    """Views of distinct objects apart, largest groups first. Frame by frame (views of one
+    frame are of distinct objects: the detector's masks), each view, best score first, joins
+    the nearest group within `radius` m of its mean that no view of its frame joined yet, else
+    starts one."""
     groups: list[list[Sighting]] = []
-    for view in sorted(views, key=lambda v: -v.score):
-        near = (g for g in groups if np.linalg.norm(_centre(g) - view.xy) <= radius)
-        home = next(near, None)
-        if home is None:
-            groups.append([view])
-        else:
-            home.append(view)
+    ordered = sorted(views, key=lambda v: (v.time, -v.score))
+    for _, frame in itertools.groupby(ordered, key=lambda v: v.time):
+        taken: set[int] = set()
+        for view in frame:
+            distances = [
+                (float(np.linalg.norm(_centre(g) - view.xy)), i)
+                for i, g in enumerate(groups)
+                if i not in taken
+            ]
+            near = [(d, i) for d, i in distances if d <= radius]
+            if near:
+                index = min(near)[1]
+                groups[index].append(view)
+            else:
+                index = len(groups)
+                groups.append([view])
+            taken.add(index)
     return sorted(groups, key=len, reverse=True)
 
 

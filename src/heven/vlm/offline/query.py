@@ -1,7 +1,8 @@
 """Reading a search query: the target category (open vocabulary) and its visual attributes.
 
 "find my small brown leather wallet with a zip" -> category "wallet",
-{"color": "brown", "material": "leather", "detail": "small, with a zip"}.
+{"color": "brown", "material": "leather", "detail": "with a zip"} (sizes are dropped: no
+detector reads them).
 Only the first sentence that says more than a request counts ("I lost my camera. Can you
 help?"). The request before a possessive ("search the home for my ...") is dropped. The category is
 the longest known name (or synonym) ending the head noun phrase, else its last word in
@@ -24,6 +25,7 @@ from heven.vlm.offline.vocabulary import (
     GENERIC_PLACES,
     MATERIALS,
     POSSESSIVES,
+    SIZES,
     SYNONYMS,
     VERBS_AFTER_HEAD,
     normalize,
@@ -85,7 +87,7 @@ def parse_query_text(
             head.append(word)
     colors = [w for w in head if w in COLORS]
     materials = [w for w in head if w in MATERIALS]
-    nouns = [w for w in head if w not in COLORS and w not in MATERIALS]
+    nouns = [w for w in head if w not in COLORS and w not in MATERIALS and w not in SIZES]
     if not nouns:
         return (normalize(query) or query.strip().lower()), {}
     category, modifiers = _category(nouns, known)

@@ -57,10 +57,11 @@ def _attribute_words(value: str) -> set[str]:
 
 
 def _agree(wanted: str, seen: str) -> bool:
-    """Whether two readings of an attribute agree: the content words of one hold the
-    other's ("navy blue" and "blue" do, "in a leather case" and "in a clear case" do not)."""
+    """Whether what was seen shows what was asked for: every content word of the wanted value
+    is in the seen one ("blue" in "navy blue"; not "rose gold" in "gold", nor "in a clear
+    case" in "in a leather case")."""
     a, b = _attribute_words(wanted), _attribute_words(seen)
-    return bool(a and b) and (a <= b or b <= a)
+    return bool(a) and a <= b
 
 
 class OfflineReasoner:

@@ -33,6 +33,26 @@ COLORS = frozenset(
         "turquoise",
         "cyan",
         "magenta",
+        "rose",
+        "mint",
+        "olive",
+        "lime",
+        "burgundy",
+        "wine",
+        "coral",
+        "peach",
+        "lavender",
+        "lilac",
+        "plum",
+        "ivory",
+        "charcoal",
+        "bronze",
+        "copper",
+        "mustard",
+        "rust",
+        "taupe",
+        "multicoloured",
+        "multicolored",
         "dark",
         "light",
         "bright",
@@ -70,6 +90,18 @@ MATERIALS = frozenset(
         "suede",
         "silk",
         "straw",
+        "felt",
+        "linen",
+        "polyester",
+        "leatherette",
+        "titanium",
+        "carbon",
+        "bamboo",
+        "cork",
+        "acrylic",
+        "resin",
+        "porcelain",
+        "brass",
         "velvet",
     ]
 )
@@ -133,6 +165,9 @@ FILLER = frozenset(
 )
 #: Words whose next word starts the head noun phrase: the owner's ("search the home for my").
 POSSESSIVES = frozenset(["my", "our", "your", "his", "her", "their"])
+
+#: Size words: a query may say them, but no detector reads them; the parser drops them.
+SIZES = frozenset(["small", "little", "tiny", "big", "large", "huge", "old", "new", "mini"])
 
 #: Verbs that end the head noun phrase when they follow it; what comes after is dropped.
 VERBS_AFTER_HEAD = frozenset(["is", "are", "was", "were", "has", "have", "had", "went", "got"])
