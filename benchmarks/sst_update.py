@@ -1,22 +1,36 @@
 """Update cost: a local SST update vs a full rebuild, on the same single moved object.
 
 For each home (scene i of the multi-room suite from `--seed`): explore its memory-construction
-view and build the SST (`heven.bench.sst_eval.build_scene_sst` pieces: object map, agent grid
-and rooms, offline VLM). Then one small object that the SST holds is moved (seeded) onto the
-top of another piece of furniture that is a pillar's key entity, and the simulated robot,
-placed 1.0-1.6 m from that furniture facing it, makes `--frames` observations of the changed
-scene. The same observations feed
-- the local update: `SSTUpdater.apply` per frame (match, decay, re-attach, re-caption the
-  touched areas and rooms) on the frames' sightings (`SSTUpdater.sightings`: boxes from depth
-  and features, timed apart as `local_perception_seconds`, the embedding model loaded before),
-- the full rebuild: `ObjectMap.integrate` of the frames (the map the rebuild starts from: its
-  perception, not timed), then `build_sst` from scratch.
-Reported per home and pooled: wall seconds of each, their ratio, the VLM caption calls and
-the VLM's modelled latency (seconds the captions would take; the offline backend's latency
-model), and whether the update put the moved object on the pillar of its new furniture.
-Target (issue 5): the local update >= 20x faster than the full rebuild.
+view as `heven.bench.explore_run.explore_scene` does (same robot, detector and seed
+seed * 1000 + i), the object map timing its own perception (`ObjectMap.integrate` of every
+exploration frame: boxes from depth, description features, association; the text embedding
+model loaded before, its per-text cache empty), and build the SST (offline VLM). Then one
+small object that the SST holds is moved (seeded) onto the top of another piece of furniture
+that is a pillar's key entity, and the simulated robot, placed 1.0-1.6 m from that furniture
+facing it, makes `--frames` observations of the changed scene. The same observations feed:
 
-Usage: .venv/bin/python benchmarks/sst_update.py [--homes 3] [--seed 0] [--frames 2]
+- the local update: `SSTUpdater.sightings` (the frames' detections localised:
+  `local_perception_seconds`) then `SSTUpdater.apply` per frame (match, decay, re-attach,
+  re-caption through the caption cache: only areas and rooms whose caption input changed;
+  `local_seconds`);
+- reference 1, the full SST rebuild: the object map integrates the frames (timed apart as
+  `new_frames_perception_seconds`), then `build_sst` from scratch with a new builder (every
+  area and room captioned; `full_seconds`), what the SST costs without local updates;
+- reference 2, the memory-level rebuild of a 3D-Mem-like system, which keeps frames, not a
+  memory it can edit: perception over all the exploration frames and the new ones (the
+  measured `ObjectMap.integrate` time of the exploration plus the new frames'), then the same
+  full SST build and its captions (`memory_rebuild_seconds` = those compute seconds).
+
+The simulated detector's own time is in none of them (its detections come with the frames). VLM
+captions are counted as calls and as the offline backend's modelled latency (its latency model:
+0.753 s a call + 1.88 ms a token; a real backend would be asked as many times). Per home and
+pooled (ratios of the summed seconds): compute-only ratios, ratios with the captions'
+modelled seconds, caption calls, and whether the update put the moved object on the pillar of
+its new furniture; the pooled figures are given over all homes and over the homes where it did.
+Target (issue 5): the local update >= 20x faster than a full rebuild on a single moved object
+(paper, Table 2: 0.58 min for HEVEN's update vs 24.28 min for 3D-Mem's rebuild).
+
+Usage: .venv/bin/python benchmarks/sst_update.py [--homes 10] [--seed 0] [--frames 2]
        [--out results.json]
 """
 
@@ -25,26 +39,60 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
-from heven.agent.mapping.explore import ExploreConfig
+from heven.agent.mapping.explore import ExploreConfig, explore
 from heven.agent.perception.embedding import DescriptionEmbedder
-from heven.agent.sst.build import SSTBuilder, SSTConfig, build_sst, entities_of
+from heven.agent.perception.objects import ObjectMap
+from heven.agent.sst.build import SSTBuilder, SSTConfig, entities_of
 from heven.agent.sst.update import SSTUpdater
-from heven.bench.explore_run import explore_scene
 from heven.bench.sst_eval import match_entities
 from heven.core import InputError, Pose2D
 from heven.core.io import write_json_atomic
 from heven.vlm import make_vlm
+from heven.vlm.offline.embedder import MiniLMEmbedder
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.generation import generate_scene
 from heven.world.navigation import NavGrid
-from heven.world.robot import SimRobot
+from heven.world.robot import SimRobot, sample_free_pose
 from heven.world.scene import Scene
+
+
+class TimedObjectMap(ObjectMap):
+    """An object map that sums the wall seconds of its `integrate` calls."""
+
+    def __init__(self, embedder: DescriptionEmbedder) -> None:
+        super().__init__(embedder=embedder)
+        self.perception_seconds = 0.0
+        self.frames = 0
+
+    def integrate(self, observation) -> None:
+        started = time.perf_counter()
+        super().integrate(observation)
+        self.perception_seconds += time.perf_counter() - started
+        self.frames += 1
+
+
+def fresh_embedder() -> DescriptionEmbedder:
+    """The offline description embedder with its model loaded (one text embedded), so that
+    the first frame does not pay for the loading; no description is in its cache yet."""
+    model = MiniLMEmbedder()
+    model.embed(["warm-up"])
+    return DescriptionEmbedder(model)
+
+
+def explore_timed(scene: Scene, seed: int, config: ExploreConfig, embedder: DescriptionEmbedder):
+    """`explore_run.explore_scene` with the object map's perception timed."""
+    view = scene.memory_construction_view()
+    robot = SimRobot(view, detector=SimulatedDetector(view, DetectorConfig(seed=seed)))
+    robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
+    object_map = TimedObjectMap(embedder)
+    with robot:
+        result = explore(robot, config, observers=[object_map])
+    return result, object_map
 
 
 def _choose_move(scene: Scene, sst, rng: np.random.Generator):
@@ -102,11 +150,19 @@ def _place_facing(robot: SimRobot, scene: Scene, furniture_id: str) -> None:
     raise InputError(f"no free viewpoint near {furniture_id}")
 
 
+def _usage_delta(after, before) -> tuple[float, int]:
+    return after.latency_s - before.latency_s, (
+        after.input_tokens + after.output_tokens - before.input_tokens - before.output_tokens
+    )
+
+
 def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     scene = generate_scene("multi-room", seed, index=index).memory_construction_view()
     home_seed = seed * 1000 + index
     explore_config = ExploreConfig()
-    result, object_map = explore_scene(scene, home_seed, explore_config)
+    embedder = fresh_embedder()
+    result, object_map = explore_timed(scene, home_seed, explore_config, embedder)
+    exploration_perception_s, exploration_frames = object_map.perception_seconds, object_map.frames
     grid = result.map.to_floor_grid(explore_config.planning_radius)
     builder = SSTBuilder(grid, result.rooms, vlm, SSTConfig())
     sst = builder.build(entities_of(object_map))
@@ -118,20 +174,36 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     with robot:
         observations = [robot.observe() for _ in range(frames)]
 
-    updater = SSTUpdater(sst, builder, embedder=DescriptionEmbedder())
+    # the local update
+    updater = SSTUpdater(sst, builder, embedder=embedder)
     started = time.perf_counter()
     sightings = [updater.sightings(o) for o in observations]
-    perception_s = time.perf_counter() - started
-    before = sst.usage
+    local_perception_s = time.perf_counter() - started
+    usage_before = sst.usage
+    calls_before, hits_before = builder.caption_calls, builder.caption_hits
     started = time.perf_counter()
     reports = [updater.apply(s, o.frame) for s, o in zip(sightings, observations, strict=True)]
     local_s = time.perf_counter() - started
-    local_usage = updater.sst.usage
+    local_latency, local_tokens = _usage_delta(updater.sst.usage, usage_before)
+    local_calls = builder.caption_calls - calls_before
+    local_hits = builder.caption_hits - hits_before
+
+    # reference 1: the full SST rebuild from the object map (which integrates the new frames)
+    before = object_map.perception_seconds
     for observation in observations:
         object_map.integrate(observation)
+    new_frames_perception_s = object_map.perception_seconds - before
+    full_builder = SSTBuilder(grid, result.rooms, vlm, SSTConfig())
     started = time.perf_counter()
-    rebuilt = build_sst(object_map, grid, result.rooms, vlm, SSTConfig())
+    rebuilt = full_builder.build(entities_of(object_map))
     full_s = time.perf_counter() - started
+    full_latency, full_tokens = (
+        rebuilt.usage.latency_s,
+        (rebuilt.usage.input_tokens + rebuilt.usage.output_tokens),
+    )
+
+    # reference 2: the memory-level rebuild: perception of every frame, then the same build
+    memory_s = exploration_perception_s + new_frames_perception_s + full_s
 
     matched = match_entities(changed, updater.sst.entities())
     moved_to = [
@@ -146,23 +218,77 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
         "update_found_it_on_new_furniture": moved_to == [furniture_id],
         "reports": [{k: v for k, v in vars(r).items() if k != "seen" and v} for r in reports],
         "local_seconds": round(local_s, 4),
-        "local_perception_seconds": round(perception_s, 4),
+        "local_perception_seconds": round(local_perception_s, 4),
+        "local_caption_calls": local_calls,
+        "local_caption_hits": local_hits,
+        "local_vlm_latency_s": round(local_latency, 2),
+        "local_vlm_tokens": local_tokens,
         "full_seconds": round(full_s, 4),
-        "ratio": round(full_s / local_s, 1),
-        "local_vlm_latency_s": round(local_usage.latency_s - before.latency_s, 2),
-        "full_vlm_latency_s": round(rebuilt.usage.latency_s, 2),
-        "local_vlm_tokens": local_usage.input_tokens
-        - before.input_tokens
-        + local_usage.output_tokens
-        - before.output_tokens,
-        "full_vlm_tokens": rebuilt.usage.input_tokens + rebuilt.usage.output_tokens,
+        "full_caption_calls": full_builder.caption_calls,
+        "full_vlm_latency_s": round(full_latency, 2),
+        "full_vlm_tokens": full_tokens,
+        "new_frames_perception_seconds": round(new_frames_perception_s, 4),
+        "exploration_frames": exploration_frames,
+        "exploration_perception_seconds": round(exploration_perception_s, 3),
+        "memory_rebuild_seconds": round(memory_s, 3),
+        "ratio_compute": round(full_s / local_s, 1),
         "pillars": rebuilt.stats()["pillars"],
+        "areas": rebuilt.stats()["areas"],
+        "rooms": rebuilt.stats()["rooms"],
+    }
+
+
+def pooled(rows: list[dict]) -> dict:
+    """Sums over the homes and the ratios of the sums (module docstring)."""
+    if not rows:
+        return {"homes": 0}
+
+    def total(key: str) -> float:
+        return sum(r[key] for r in rows)
+
+    local, local_perc = total("local_seconds"), total("local_perception_seconds")
+    local_vlm, full_vlm = total("local_vlm_latency_s"), total("full_vlm_latency_s")
+    full, memory = total("full_seconds"), total("memory_rebuild_seconds")
+    new_perc = total("new_frames_perception_seconds")
+    n = len(rows)
+    ratios = {
+        # reference 1: the SST rebuild from the object map
+        "sst_rebuild_vs_update_compute": full / local,
+        "sst_rebuild_vs_update_with_captions": (full + full_vlm) / (local + local_vlm),
+        # the same with the new frames' perception on both sides
+        "sst_rebuild_vs_update_compute_with_new_frames": (full + new_perc) / (local + local_perc),
+        # reference 2: the memory-level rebuild from all frames
+        "memory_rebuild_vs_update_compute": memory / (local + local_perc),
+        "memory_rebuild_vs_update_with_captions": (memory + full_vlm)
+        / (local + local_perc + local_vlm),
+    }
+    return {
+        "homes": n,
+        "moved_object_found_on_new_furniture": sum(
+            r["update_found_it_on_new_furniture"] for r in rows
+        ),
+        "local_seconds_mean": round(local / n, 4),
+        "local_perception_seconds_mean": round(local_perc / n, 4),
+        "local_caption_calls_mean": total("local_caption_calls") / n,
+        "local_caption_hits_mean": total("local_caption_hits") / n,
+        "local_vlm_latency_s_mean": round(local_vlm / n, 2),
+        "full_seconds_mean": round(full / n, 4),
+        "full_caption_calls_mean": total("full_caption_calls") / n,
+        "full_vlm_latency_s_mean": round(full_vlm / n, 2),
+        "new_frames_perception_seconds_mean": round(new_perc / n, 4),
+        "exploration_frames_mean": total("exploration_frames") / n,
+        "exploration_perception_seconds_mean": round(
+            total("exploration_perception_seconds") / n, 3
+        ),
+        "memory_rebuild_seconds_mean": round(memory / n, 3),
+        "ratios": {k: round(v, 1) for k, v in ratios.items()},
+        "meets_20x": {k: v >= 20.0 for k, v in ratios.items()},
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--homes", type=int, default=3)
+    parser.add_argument("--homes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--frames", type=int, default=2)
     parser.add_argument("--out", type=Path)
@@ -173,22 +299,10 @@ def main() -> None:
         row = measure_home(index, args.seed, args.frames, vlm)
         rows.append(row)
         print(json.dumps(row), flush=True)
-    local = sum(r["local_seconds"] for r in rows)
-    full = sum(r["full_seconds"] for r in rows)
-    local_vlm = sum(r["local_vlm_latency_s"] for r in rows)
-    full_vlm = sum(r["full_vlm_latency_s"] for r in rows)
     summary = {
-        "homes": len(rows),
-        "local_seconds_mean": round(local / len(rows), 4),
-        "full_seconds_mean": round(full / len(rows), 4),
-        "ratio_of_means": round(full / local, 1),
-        "ratio_min": min(r["ratio"] for r in rows),
-        "ratio_median": statistics.median(r["ratio"] for r in rows),
-        "local_vlm_latency_s_mean": round(local_vlm / len(rows), 2),
-        "full_vlm_latency_s_mean": round(full_vlm / len(rows), 2),
-        "ratio_with_vlm_latency": round((full + full_vlm) / (local + local_vlm), 1),
-        "moved_object_found_on_new_furniture": sum(
-            r["update_found_it_on_new_furniture"] for r in rows
+        "all_homes": pooled(rows),
+        "homes_where_the_move_was_found": pooled(
+            [r for r in rows if r["update_found_it_on_new_furniture"]]
         ),
     }
     if args.out is not None:
