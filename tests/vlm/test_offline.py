@@ -141,6 +141,13 @@ def test_verify_compares_the_content_words_of_details(vlm, wanted, seen, agree):
     assert answer.confidence == pytest.approx(1.0 if agree else 0.7)
 
 
+def test_a_detail_may_be_shown_by_any_attribute_seen(vlm):
+    seen = {"material": "magnesium", "detail": "in a protective shell"}
+    query = "my magnesium laptop in a protective shell"  # magnesium: not a known material
+    assert vlm.verify(query, ObjectView("laptop", seen)).confidence == 1.0
+    assert vlm.verify(query, ObjectView("laptop", {**seen, "material": "steel"})).confidence < 0.8
+
+
 def test_what_was_seen_must_show_all_that_was_asked_for(vlm):
     assert vlm.verify("my blue hat", ObjectView("hat", {"color": "navy blue"})).confidence == 1.0
     assert vlm.verify("my rose gold watch", ObjectView("watch", {"color": "gold"})).confidence < 0.5

@@ -40,7 +40,9 @@ class SearchConfig:
     (majority attributes); confirmed, drive
     to `stop_radius` of it (arriving within `stop_tolerance` m, so inside the 1 m success
     radius) and STOP. When the agent's map has no way that near, it tries
-    `approach_fallbacks` (m) in turn.
+    `approach_fallbacks` (m) in turn; when the candidate is not seen from there (occluded),
+    it looks once more from within `standpoint_radius` m of the point at that distance on the
+    line it was first seen along.
     Views: the robot stands far enough from a pillar for its camera to see `view_height` m
     above the key entity's top, and from a candidate to see it, `view_margin` rad inside the
     image's edges; never farther than `view_radius_max` m. min_detection_score:
@@ -60,6 +62,7 @@ class SearchConfig:
     pillar_radius_max: float = 1.6
     stop_radius: float = 0.7
     stop_tolerance: float = 0.05
+    standpoint_radius: float = 0.3
     approach_fallbacks: tuple[float, ...] = (1.2, 1.7)
     confirm_confidence: float = 0.5
     close_confidence: float = 0.8

@@ -200,34 +200,26 @@ class SearchPlanner:
 
     def _close_check(self, sighting: Sighting, what: str) -> Generator[Effect, Any, bool]:
         """Close-range verification of a candidate: drive near enough to it (as near as the
-        camera still sees it at its height), look at it from a few headings, verify the merged
+        camera still sees it at its height; if it is not seen from there, to that distance on
+        the line it was first seen along), look at it from a few headings, verify the merged
         views of each object seen there (two may lie side by side); confirmed: drive inside
         the stop radius and return True."""
         cfg = self.config
         yield Mark("verifying")
         look = max(cfg.stop_radius, self._view_distance(sighting.z, 0.0))
-        for radius in (look, *(r for r in cfg.approach_fallbacks if r > look)):
-            goal = GoTo(sighting.xy, radius, "candidate", cfg.stop_tolerance)
-            yield Send(goal)
-            if (yield from _arrival()).reached:
-                break
-        here, views = self.pose().xy, []
-        for angle in cfg.close_angles:
-            yield Send(Face(here + _rotate(sighting.xy - here, angle), "candidate"))
-            yield from _arrival()
-            observation = yield Look()
-            views += [
-                view
-                for view in sightings(observation, self.category, cfg.min_detection_score)
-                if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
-            ]
+        radii = (look, *(r for r in cfg.approach_fallbacks if r > look))
+        views, here = yield from self._close_views(sighting, [(sighting.xy, r) for r in radii])
+        if not views:  # occluded from there: come closer along the line it was seen on
+            away = sighting.seen_from - sighting.xy
+            point = sighting.xy + look * away / max(float(np.linalg.norm(away)), 1e-9)
+            standpoint = [(point, cfg.standpoint_radius)]
+            views, here = yield from self._close_views(sighting, standpoint)
         if not views:
             self._rejected.append(sighting.xy)
-            away = float(np.linalg.norm(here - sighting.xy))
             self._note(
                 "verify",
                 f"{what}: no {self.category} seen close up at {_xy(sighting.xy)} "
-                f"(from {away:.1f} m)",
+                f"(last from {float(np.linalg.norm(here - sighting.xy)):.1f} m)",
             )
             return False
         for one_object in group(views, cfg.instance_radius):
@@ -252,6 +244,28 @@ class SearchPlanner:
             f"({answer.confidence:.2f})",
         )
         return True
+
+    def _close_views(
+        self, sighting: Sighting, standpoints: list[tuple[np.ndarray, float]]
+    ) -> Generator[Effect, Any, tuple[list[Sighting], np.ndarray]]:
+        """Drive within radius of the first reachable of the (point, radius) standpoints, look
+        at the candidate at each close angle; its views there, and where from."""
+        cfg = self.config
+        for point, radius in standpoints:
+            yield Send(GoTo(point, radius, "candidate", cfg.stop_tolerance))
+            if (yield from _arrival()).reached:
+                break
+        here, views = self.pose().xy, []
+        for angle in cfg.close_angles:
+            yield Send(Face(here + _rotate(sighting.xy - here, angle), "candidate"))
+            yield from _arrival()
+            observation = yield Look()
+            views += [
+                view
+                for view in sightings(observation, self.category, cfg.min_detection_score)
+                if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
+            ]
+        return views, here
 
     def _check_sighting(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
         """A candidate confirmed on the move: check it at close range."""

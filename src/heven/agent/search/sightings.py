@@ -21,7 +21,8 @@ from heven.core import ObjectView, Observation
 
 @dataclass(frozen=True)
 class Sighting:
-    """A candidate: where it is (xy (2,) and height z, m), what the detector read, and when."""
+    """A candidate: where it is (xy (2,) and height z, m), what the detector read, when, and
+    where the camera saw it from (xy (2,), m)."""
 
     xy: np.ndarray
     label: str
@@ -29,6 +30,7 @@ class Sighting:
     score: float = 0.0
     time: float = 0.0
     z: float = 0.0
+    seen_from: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
     def view(self) -> ObjectView:
         return ObjectView(self.label, dict(self.attributes))
@@ -54,6 +56,7 @@ def sightings(observation: Observation, category: str | None, min_score: float) 
                 detection.score,
                 frame.time,
                 float(middle[2]),
+                np.asarray(frame.world_from_camera, dtype=float)[:2, 3],
             )
         )
     return sorted(found, key=lambda s: -s.score)
@@ -71,7 +74,8 @@ def merge(views: list[Sighting]) -> Sighting:
         attributes[key] = values.most_common(1)[0][0]
     xy = _centre(views)
     z = float(np.mean([v.z for v in views]))
-    return Sighting(xy, label, attributes, max(v.score for v in views), views[-1].time, z)
+    score = max(v.score for v in views)
+    return Sighting(xy, label, attributes, score, views[-1].time, z, views[0].seen_from)
 
 
 def group(views: list[Sighting], radius: float) -> list[list[Sighting]]:

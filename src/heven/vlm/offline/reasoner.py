@@ -154,7 +154,8 @@ class OfflineReasoner:
     def verify(self, query: str, label: str, attributes: dict[str, str]) -> tuple[bool, float]:
         """(is_target, confidence) that an object labelled `label` with the attributes the
         detector read is the query's target; unread attributes lower confidence a little,
-        contradicting ones a lot."""
+        contradicting ones a lot. A wanted detail may be shown by any seen attribute (the
+        query's "magnesium" is a material the parser did not know)."""
         category, wanted = self.parse_query(query)
         seen_category, seen = self.parse_query(label) if label.strip() else ("", {})
         seen = {**seen, **{k: v for k, v in attributes.items() if isinstance(v, str) and v}}
@@ -166,7 +167,7 @@ class OfflineReasoner:
         for key, value in wanted.items():
             if key not in seen:
                 confidence *= ATTRIBUTE_UNREAD
-            elif _agree(value, seen[key]):
+            elif _agree(value, " ".join(seen.values()) if key == "detail" else seen[key]):
                 confidence *= ATTRIBUTE_MATCH
             else:
                 confidence *= DETAIL_MISMATCH if key == "detail" else ATTRIBUTE_MISMATCH
