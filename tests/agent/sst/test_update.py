@@ -193,25 +193,3 @@ def test_observations_are_localised_from_depth(grid, rooms):
 def test_update_config_checks():
     with pytest.raises(InputError, match="decay"):
         UpdateConfig(decay=1.0)
-
-
-def test_a_large_mask_is_subsampled_to_the_same_box(grid, rooms):
-    base = updater(grid, rooms)
-    frame = camera_frame(EYE, 0.0, depth=2.0)
-    mask = np.zeros((48, 64), bool)
-    mask[8:40, 8:56] = True  # 1536 pixels
-    observation = Observation(0.0, Pose2D(0.2, 1.0), frame, (Detection("sofa", 0.9, mask),))
-    boxes = []
-    for max_points in (2000, 100):  # every pixel; every 4th row and column
-        up = SSTUpdater(
-            base.sst, base.builder, UpdateConfig(max_points=max_points), FixedEmbedder()
-        )
-        (seen,) = up.sightings(observation)
-        boxes.append(seen.box)
-    full, sub = boxes
-    step = 4 * 2.0 / frame.intrinsics.fx  # metres between lattice pixels at 2 m: 0.25
-    assert sub.center == pytest.approx(full.center, abs=step / 2)
-    assert sub.size == pytest.approx(full.size, abs=step)
-    assert full.size[1] == pytest.approx(48 * 2.0 / frame.intrinsics.fx, abs=0.1)  # 3 m wide
-    with pytest.raises(InputError, match="max_points"):
-        UpdateConfig(max_points=0)

@@ -42,7 +42,6 @@ depth 1 pillars and at depth 0 objects are kept current without any restructurin
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -69,9 +68,7 @@ class UpdateConfig:
     must be seen in before it is added. whole_fraction / still_tolerance: how a key entity's
     view counts as whole, and the displacement below which it did not move.
     displacement_threshold / count_fraction: the local reconstruction triggers.
-    recaption: re-caption the areas (and rooms) whose pillars changed. max_points: a larger
-    detection mask is subsampled on a pixel lattice to about this many pixels before its box
-    is estimated (as many as the object map's `FusionConfig.max_points_per_detection`).
+    recaption: re-caption the areas (and rooms) whose pillars changed.
     """
 
     decay: float = 0.6
@@ -88,17 +85,12 @@ class UpdateConfig:
     displacement_threshold: float = 0.5
     count_fraction: float = 0.25
     recaption: bool = True
-    max_points: int = 800
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
 
     def __post_init__(self) -> None:
         if not (0.0 < self.decay < 1.0 and 0.0 <= self.gain <= 1.0):
             raise InputError(f"update config: decay in (0, 1), gain in [0, 1]: {self}")
-        if (
-            self.confirm_views < 1
-            or self.max_points < 1
-            or min(self.max_range, self.match_radius) <= 0
-        ):
+        if self.confirm_views < 1 or min(self.max_range, self.match_radius) <= 0:
             raise InputError(f"update config: confirm_views >= 1, ranges > 0: {self}")
 
 
@@ -201,13 +193,12 @@ class SSTUpdater:
         for detection in observation.detections:
             if np.asarray(detection.mask).shape != frame.depth.shape:
                 continue
-            mask = np.asarray(detection.mask, bool)
-            step = math.ceil(math.sqrt(np.count_nonzero(mask) / self.config.max_points))
-            if step > 1:  # every step-th pixel along rows and columns: a lattice, no aliasing
-                lattice = np.zeros_like(mask)
-                lattice[::step, ::step] = True
-                mask = mask & lattice
-            points = backproject(mask, frame.depth, frame.intrinsics, frame.world_from_camera)
+            points = backproject(
+                np.asarray(detection.mask, bool),
+                frame.depth,
+                frame.intrinsics,
+                frame.world_from_camera,
+            )
             box = estimate_box(points, self.config.box)
             if box is not None:
                 boxed.append((detection, box))
