@@ -29,6 +29,7 @@ import re
 import statistics
 import time
 import traceback
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -109,6 +110,11 @@ def summarize(rows: list[dict]) -> dict:
         "relations_predicted": sum(r["support"]["relations_predicted"] for r in rows),
         "held": sum(r["support"]["held"] for r in rows),
         "missed": {k: sum(r["support"]["missed"][k] for r in rows) for k in MISSED},
+        "wrong_by_truth_and_sst": dict(
+            Counter(
+                f"{w['truth']} -> {w['sst']}" for r in rows for w in r["support"]["wrong"]
+            ).most_common()
+        ),
         "pillar_purity_mean": mean("pillar_purity"),
         "room_accuracy_mean": mean("room_accuracy"),
         "area_accuracy_mean": mean("area_accuracy"),

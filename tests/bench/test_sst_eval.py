@@ -183,7 +183,7 @@ def test_furniture_on_furniture_the_object_is_judged_on_the_furniture_under_it(m
     support = result["support"]
     # judged on the counter (the first furniture down the chain), not the bottommost cabinet
     assert (support["relations_predicted"], support["correct"]) == (1, 1)
-    assert support["precision"] == support["recall"] == 1.0
+    assert support["precision"] == support["recall"] == 1.0 and support["wrong"] == []
     assert support["recall_all"] == pytest.approx(1 / 3)
     assert support["missed"] == {
         "object_undetected": 2,
@@ -205,3 +205,4 @@ def test_an_object_on_a_mislabelled_counter_is_judged_on_the_cabinet_under_it(ma
     assert (support["relations_predicted"], support["correct"]) == (1, 0)
     assert support["relations_detected"] == 0  # the counter was not found
     assert support["missed"]["furniture_undetected"] == 1 and support["recall_all"] == 0.0
+    assert support["wrong"] == [{"object": "mug", "truth": "counter", "sst": "cabinet"}]

@@ -20,6 +20,9 @@ every truth relation instead. The truth relations not held are split into `misse
 inside furniture, a drawer, cabinet or shelf, and `object_undetected_thin` are thinner than
 `THIN` = 2 cm, pens, pencils, credit cards), "furniture_undetected" (the object was found, its
 furniture was not) and "wrong_supporter" (both found, the SST holds another supporter).
+`wrong` lists the SST relations judged wrong: the object's category, its true furniture's
+category ("floor" when it has none) and the SST supporter's label ("(unmatched)" when that
+entity matched nothing in the scene).
 
 Pillar purity: over the members (matched to a small object) of pillars whose key entity
 matched a piece of furniture, the share whose true support is the pillar's furniture: its key
@@ -92,14 +95,26 @@ def evaluate_support(scene: Scene, sst: SST, config: SSTConfig | None = None) ->
             predicted[entities[j].id] = entities[
                 _furniture_supporter(j, parents, entities, matched)
             ].id
+    categories = {f.id: f.category for f in scene.furniture}
+    labels = {e.id: e.label for e in entities}
     judged = correct = 0
+    wrong = []
     for child, supporter in predicted.items():
         truth = matched.get(child)
         if truth is None or truth.furniture:
             continue
         judged += 1
         found = matched.get(supporter)
-        correct += found is not None and found.id == truth.support
+        if found is not None and found.id == truth.support:
+            correct += 1
+            continue
+        wrong.append(
+            {
+                "object": truth.category,
+                "truth": categories.get(truth.support, "floor"),  # type: ignore[arg-type]
+                "sst": labels[supporter] + ("" if found is not None else " (unmatched)"),
+            }
+        )
     by_element = {e.id: entity_id for entity_id, e in matched.items()}
     relations = [o for o in scene.objects if o.support is not None]
     detected = [o for o in relations if o.id in by_element and o.support.furniture in by_element]
@@ -131,6 +146,7 @@ def evaluate_support(scene: Scene, sst: SST, config: SSTConfig | None = None) ->
         "correct": correct,
         "held": held,
         "missed": {kind: missed[kind] for kind in kinds},
+        "wrong": wrong,
     }
 
 
