@@ -188,3 +188,24 @@ def test_episodes_of_a_generated_home_single_out_one_of_five_instances():
         assert len(others) == 4
         said = {k: v for k, v in target.attributes.items() if v in episode.query}
         assert all(any(o.attributes.get(k) != v for k, v in said.items()) for o in others)
+
+
+def test_starts_are_drawn_again_where_a_free_cell_grazes_furniture_in_the_simulator():
+    from scipy import ndimage
+
+    from heven.bench.episodes import _draw_start
+    from heven.core import HevenError, Pose2D
+    from heven.world.generation import generate_scene
+    from heven.world.robot import SimRobot
+
+    scene = generate_scene("multi-room", 0)
+    grid, body = NavGrid.from_scene(scene), SimRobot(scene)
+    edge = np.argwhere(grid.free & ~ndimage.binary_erosion(grid.free))
+    grazing = [c for c in edge if not body.is_free(Pose2D(*grid.to_world(c), 0.0))]
+    assert grazing  # the grid's half-cell slack lets a few edge cells touch furniture
+    inner = np.argwhere(ndimage.binary_erosion(grid.free, iterations=6))[:1]
+    starts = np.array([*grazing, inner[0]])
+    cell, pose = _draw_start(body, grid, starts, np.random.default_rng(0))
+    assert (cell == inner[0]).all() and body.is_free(pose)
+    with pytest.raises(HevenError, match="collision-free"):
+        _draw_start(body, grid, np.array(grazing[:1]), np.random.default_rng(0))

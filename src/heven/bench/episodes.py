@@ -25,9 +25,18 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from heven.core import TARGET_CATEGORIES, InputError, Pose2D, SceneFormatError, size_class
+from heven.core import (
+    TARGET_CATEGORIES,
+    HevenError,
+    InputError,
+    Pose2D,
+    SceneFormatError,
+    size_class,
+)
 from heven.core.io import write_bytes_atomic
+from heven.world.mjcf import RobotBodyConfig
 from heven.world.navigation import NavGrid, NavGridConfig
+from heven.world.robot import SimRobot, SimRobotConfig
 from heven.world.scene import Scene, SmallObject
 
 log = logging.getLogger(__name__)
@@ -200,20 +209,19 @@ def _scene_episodes(
 ) -> tuple[list[Episode], list[SkippedTarget]]:
     grid = NavGrid.from_scene(scene, NavGridConfig(robot_radius=cfg.robot_radius))
     usable, skipped = _usable_targets(scene, grid, cfg)
+    body = SimRobot(scene, SimRobotConfig(body=RobotBodyConfig(radius=cfg.robot_radius)))
     episodes: list[Episode] = []
     order = rng.permutation(len(usable))
     for k in range(count if usable else 0):
         chosen = usable[order[k % len(usable)]]
         field_ = grid.distance_field(chosen.region)
         starts = np.argwhere(np.isfinite(field_) & (field_ >= cfg.min_shortest_path))
-        cell = starts[int(rng.integers(len(starts)))]
-        x, y = grid.to_world(cell)
-        yaw = round(float(rng.uniform(-math.pi, math.pi)), 4)
+        cell, start = _draw_start(body, grid, starts, rng)
         episodes.append(
             Episode(
                 id=f"{scene.id}-e{k:03d}",
                 scene_id=scene.id,
-                start=[round(float(x), 4), round(float(y), 4), yaw],
+                start=start.to_list(),
                 target_id=chosen.target.id,
                 category=chosen.target.category,
                 size_class=size_class(chosen.target.category),
@@ -222,6 +230,25 @@ def _scene_episodes(
             )
         )
     return episodes, skipped
+
+
+#: Draws of a start cell before a scene is refused (a draw fails only where a cell grazes).
+START_ATTEMPTS = 100
+
+
+def _draw_start(
+    body: SimRobot, grid: NavGrid, starts: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, Pose2D]:
+    """A start cell of `starts` (K, 2) and its pose (seeded yaw) where the simulated body
+    touches nothing: a free cell's centre may graze furniture by the grid's half-cell slack."""
+    for _ in range(START_ATTEMPTS):
+        cell = starts[int(rng.integers(len(starts)))]
+        x, y = grid.to_world(cell)
+        yaw = round(float(rng.uniform(-math.pi, math.pi)), 4)
+        pose = Pose2D(round(float(x), 4), round(float(y), 4), yaw)
+        if body.is_free(pose):
+            return cell, pose
+    raise HevenError(f"scene {body.scene.id}: no collision-free start in {START_ATTEMPTS} draws")
 
 
 def generate_episodes(
