@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from tests.mocks.box_world import camera_pose
 
 from heven.agent.search.viewpoint import CameraView
 from heven.core import CameraIntrinsics, Frame, Pose2D
@@ -14,12 +15,7 @@ INTRINSICS = CameraIntrinsics.from_fov(128, 96, math.radians(90.0))
 
 def frame_at(pose: Pose2D) -> Frame:
     """A frame of a camera HEIGHT m up, FORWARD m ahead of the robot, tilted TILT down."""
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    forward = np.array([math.cos(TILT) * c, math.cos(TILT) * s, -math.sin(TILT)])
-    right = np.array([s, -c, 0.0])
-    transform = np.eye(4)
-    transform[:3, 0], transform[:3, 1], transform[:3, 2] = right, np.cross(forward, right), forward
-    transform[:3, 3] = [pose.x + FORWARD * c, pose.y + FORWARD * s, HEIGHT]
+    transform = camera_pose(pose, HEIGHT, FORWARD, TILT)
     return Frame(0.0, np.zeros((96, 128), np.float32), INTRINSICS, transform)
 
 
