@@ -51,12 +51,13 @@ def test_unknown_methods_and_bad_counts_are_input_errors(scenes, tmp_path):
     assert [m.name for m in resolve_methods("oracle, heven ,oracle")] == ["oracle", "heven"]
 
 
-def _row(method, size, success, waiting, total, d2g=0.0):
+def _row(method, size, success, waiting, total, d2g=0.0, end="stop", distractor=False):
     return {
         "method": method,
         "size_class": size,
         "success": success,
-        "category_error": False,
+        "end_reason": end,
+        "category_error": distractor,
         "spl": 0.5 if success else 0.0,
         "d2g": d2g,
         "steps": 100.0,
@@ -81,6 +82,29 @@ def test_summary_fractions_and_idle_time_over_the_episodes():
     text = report_markdown(summary)
     assert "| heven | 2 | 50.0 | 0.250 | 0.00 | 100 | 0.0 | 100.0 | 5.0 | 1000 | 10.0 |" in text
     assert "| heven | 0 | - |" in text  # no medium object episode
+
+
+def test_outcomes_count_how_each_episode_ended():
+    rows = [
+        _row("heven", "small", True, 0.0, 10.0),
+        _row("heven", "small", False, 0.0, 10.0, distractor=True),
+        _row("heven", "small", False, 0.0, 10.0),
+        _row("heven", "large", False, 0.0, 10.0, end="step_limit"),
+        _row("heven", "large", False, 0.0, 10.0, end="gave_up"),
+        _row("heven", "large", False, 0.0, 10.0, end="gave_up"),
+        _row("heven", "large", False, 0.0, 10.0, end="error"),
+    ]
+    outcomes = summarize(rows, ["heven"])["methods"]["heven"]["outcomes"]
+    assert outcomes == {
+        "success": 1,
+        "stop_at_distractor": 1,
+        "stop_elsewhere": 1,
+        "gave_up": 2,
+        "step_limit": 1,
+        "error": 1,
+    }
+    text = report_markdown(summarize(rows, ["heven"]))
+    assert "| heven | 1 | 1 | 1 | 2 | 1 | 1 |" in text
 
 
 @pytest.mark.slow

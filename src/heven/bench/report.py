@@ -1,5 +1,5 @@
 """Bench summaries: per method, overall and by size class, in the `--json` shape of
-`heven bench`, and the Table-3-style report in Markdown."""
+`heven bench`, how the episodes ended, and the Table-3-style report in Markdown."""
 
 from __future__ import annotations
 
@@ -22,6 +22,27 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("vlm_s", "VLM s", "{:.1f}"),
 )
 _PERCENT = ("sr", "ce", "idle_fraction")
+
+#: How an episode ended, as counted in a summary's "outcomes": a success; a STOP next to
+#: another instance of the category (a category error) or elsewhere; the agent giving up; the
+#: step limit; an error.
+OUTCOMES: tuple[str, ...] = (
+    "success",
+    "stop_at_distractor",
+    "stop_elsewhere",
+    "gave_up",
+    "step_limit",
+    "error",
+)
+
+
+def outcome(row: dict) -> str:
+    """The OUTCOMES entry of one result row."""
+    if row["success"]:
+        return "success"
+    if row["end_reason"] == "stop":
+        return "stop_at_distractor" if row["category_error"] else "stop_elsewhere"
+    return row["end_reason"] if row["end_reason"] in OUTCOMES else "error"
 
 
 def _means(rows: list[dict]) -> dict:
@@ -54,7 +75,8 @@ def summarize(rows: Iterable[dict], methods: Sequence[str]) -> dict:
     """{"methods": {name: {...figures, "by_size": {size: {...figures}}}}} over result rows.
 
     idle_fraction: time standing still waiting for the VLM over the search time, summed over
-    the episodes. d2g: over the episodes whose end is reachable.
+    the episodes. d2g: over the episodes whose end is reachable. "outcomes" counts how the
+    method's episodes ended (OUTCOMES).
     """
     rows = list(rows)
     summary: dict = {"methods": {}}
@@ -64,6 +86,8 @@ def summarize(rows: Iterable[dict], methods: Sequence[str]) -> dict:
         figures["by_size"] = {
             size: _means([r for r in mine if r["size_class"] == size]) for size in SIZE_CLASSES
         }
+        ended = [outcome(r) for r in mine]
+        figures["outcomes"] = {name: ended.count(name) for name in OUTCOMES}
         summary["methods"][method] = figures
     return summary
 
@@ -82,7 +106,8 @@ def _cells(figures: dict) -> list[str]:
 
 
 def report_markdown(summary: dict, title: str = "HEVEN bench", command: str = "") -> str:
-    """The summary as Markdown: one table overall, then one per size class."""
+    """The summary as Markdown: one table overall, one per size class, then how the episodes
+    ended."""
     header = "| method | " + " | ".join(h for _, h, _ in COLUMNS) + " |"
     rule = "|---" * (len(COLUMNS) + 1) + "|"
     lines = [f"# {title}", ""]
@@ -95,4 +120,11 @@ def report_markdown(summary: dict, title: str = "HEVEN bench", command: str = ""
             group = figures if size is None else figures["by_size"][size]
             lines.append(f"| {method} | " + " | ".join(_cells(group)) + " |")
         lines.append("")
+    names = [name.replace("_", " ") for name in OUTCOMES]
+    lines += ["## How the episodes ended", "", "| method | " + " | ".join(names) + " |"]
+    lines.append("|---" * (len(OUTCOMES) + 1) + "|")
+    for method, figures in summary["methods"].items():
+        counts = figures.get("outcomes", {})
+        lines.append(f"| {method} | " + " | ".join(str(counts.get(n, 0)) for n in OUTCOMES) + " |")
+    lines.append("")
     return "\n".join(lines)
