@@ -434,8 +434,12 @@ def build_parser() -> argparse.ArgumentParser:
     caption = _add(vlm_cmds, "caption", _vlm_caption, "summarize children in a caption")
     caption.add_argument("--children", required=True, help="JSON list of child texts")
     for action in (score, verify, caption):
-        action.add_argument("--backend", choices=["offline", "openai", "replay", "faulty"])
-        action.add_argument("--config", help="VLM config TOML (docs/vlm.md)")
+        action.add_argument(
+            "--vlm", "--backend", dest="backend", choices=["offline", "openai", "replay", "faulty"]
+        )
+        action.add_argument(
+            "--vlm-config", "--config", dest="config", help="VLM config TOML (docs/vlm.md)"
+        )
 
     demo = _add(commands, "demo", _demo, "generate two homes and drive a scripted robot")
     demo.add_argument("--out", type=Path, default=Path("demo-out"))
