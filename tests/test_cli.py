@@ -97,6 +97,14 @@ def test_vlm_score_json_shape_and_empty_query(capsys, tmp_path):
     assert code == 2 and "query" in err
 
 
+def test_vlm_takes_the_backend_options_of_search_and_bench(capsys, tmp_path):
+    ask = ["vlm", "verify", "--query", "my red wallet", "--label", "wallet", "--json"]
+    code, out, _ = run(capsys, *ask, "--vlm", "offline")
+    assert code == 0 and json.loads(out)["is_target"] is True
+    code, _, err = run(capsys, *ask, "--vlm-config", str(tmp_path / "missing.toml"))
+    assert code == 2 and "missing.toml" in err
+
+
 @pytest.mark.slow
 def test_explore_then_eval_perception_then_sst(capsys, tmp_path):
     run(capsys, "scenes", "generate", "--suite", "single-room", "--out", str(tmp_path))
