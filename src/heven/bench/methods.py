@@ -1,7 +1,10 @@
 """The benchmark's methods: HEVEN and its variants (one search config each) and the oracle.
 
 A new method is one entry of METHODS. "oracle" knows the target (ground truth) and drives the
-shortest path: the upper bound (`bench.oracle`).
+shortest path: the upper bound (`bench.oracle`). "flat-memory" is the flat-memory baseline of
+DESIGN.md (3D-Mem / ConceptGraphs style): the whole object memory shown to the VLM in one call,
+its objects visited best score first with no travel cost, the robot waiting for the VLM
+before it moves; it runs the same perception, VLM, verification and controller as HEVEN.
 """
 
 from __future__ import annotations
@@ -10,6 +13,9 @@ from dataclasses import dataclass, field
 
 from heven.agent.search import SearchConfig
 from heven.core import InputError
+
+#: k that keeps every child: the flat baseline's one scoring call ranks the whole memory.
+ALL_CHILDREN = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -54,6 +60,13 @@ METHODS: dict[str, Method] = {
             "heven",
             search=SearchConfig(strategy="siblings"),
             description="siblings first, no backtracking",
+        ),
+        Method(
+            "flat-memory",
+            "heven",
+            sst_depth=0,
+            search=SearchConfig(k=ALL_CHILDREN, speculative=False, strategy="score"),
+            description="baseline: flat memory shown whole to the VLM, blocking, no travel cost",
         ),
         Method("oracle", "oracle", description="knows the target, drives the shortest path"),
     )
