@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import time
 from pathlib import Path
 
@@ -281,6 +282,9 @@ def pooled(rows: list[dict]) -> dict:
             total("exploration_perception_seconds") / n, 3
         ),
         "memory_rebuild_seconds_mean": round(memory / n, 3),
+        "ratio_compute_per_home_median": round(
+            statistics.median(r["ratio_compute"] for r in rows), 1
+        ),
         "ratios": {k: round(v, 1) for k, v in ratios.items()},
         "meets_20x": {k: v >= 20.0 for k, v in ratios.items()},
     }
