@@ -34,7 +34,6 @@ import numpy as np
 from heven.agent.runtime.commands import Face, GoTo
 from heven.agent.runtime.controller import approach_region
 from heven.agent.runtime.effects import (
-    Arrival,
     Arrive,
     Ask,
     Effect,
@@ -46,9 +45,8 @@ from heven.agent.runtime.effects import (
 )
 from heven.agent.search.config import SearchConfig
 from heven.agent.search.pruning import Pruned, prune
-from heven.agent.search.sightings import Sighting, group, merge, sightings
 from heven.agent.search.traversal import Choice, Traversal
-from heven.agent.search.viewpoint import CameraView
+from heven.agent.search.verify import Verifier, arrival, rotate
 from heven.agent.sst.model import SST, SSTNode
 from heven.core import VLM, Clock, Observation, Pose2D
 from heven.core.grid import FloorGrid
@@ -92,15 +90,13 @@ class SearchPlanner:
         self.category: str | None = None
         self.decisions: list[Decision] = []
         self.visited: list[str] = []
-        self._checked: list[np.ndarray] = []  # candidates sent to the VLM on the move
-        self._rejected: list[np.ndarray] = []  # candidates rejected at close range
-        self._camera: CameraView | None = None  # from the latest frame
+        self.verifier = Verifier(vlm, query, pose, self.config, self._note)
 
     # ------------------------------------------------------------------ the course of action
 
     def run(self) -> Generator[Effect, Any, PlanResult]:
         parsed = yield Ask(lambda: self.vlm.parse_query(self.query), "parse_query")
-        self.category = self._category(parsed)
+        self.category = self.verifier.category = self._category(parsed)
         cfg = self.config
         previous: dict[str, float] = {}
         rounds = 0
@@ -162,7 +158,7 @@ class SearchPlanner:
         yield Send(target)
         outcome = yield Arrive()
         while isinstance(outcome, Interrupt):
-            if (yield from self._check_sighting(outcome.tag)):
+            if (yield from self.verifier.check_sighting(outcome.tag)):
                 return True
             yield Send(target)
             outcome = yield Arrive()
@@ -178,18 +174,16 @@ class SearchPlanner:
         rejected = 0
         for angle in self.config.look_angles:
             here = self.pose().xy
-            yield Send(Face(here + _rotate(center - here, angle), what))
-            yield from _arrival()
+            yield Send(Face(here + rotate(center - here, angle), what))
+            yield from arrival()
             observation = yield Look()
-            self._camera = CameraView.of(observation.frame, self.pose())
-            for sighting in sightings(observation, self.category, self.config.min_detection_score):
-                if self._near(sighting.xy, self._rejected):
+            self.verifier.see(observation)
+            for sighting in self.verifier.candidates(observation):
+                if self.verifier.near(sighting.xy, self.verifier.rejected):
                     continue
-                answer = yield Ask(
-                    lambda s=sighting: self.vlm.verify(self.query, s.view()), "verify"
-                )
-                if self._positive(answer, self.config.confirm_confidence):
-                    if (yield from self._close_check(sighting, what)):
+                answer = yield self.verifier.ask(sighting)
+                if self.verifier.positive(answer, self.config.confirm_confidence):
+                    if (yield from self.verifier.close_check(sighting, what)):
                         return True
                     yield Mark("verifying")
                 rejected += 1  # a view from afar rejects for this look only
@@ -198,108 +192,15 @@ class SearchPlanner:
         yield Mark("searching")
         return False
 
-    def _close_check(self, sighting: Sighting, what: str) -> Generator[Effect, Any, bool]:
-        """Close-range verification of a candidate: drive near enough to it (as near as the
-        camera still sees it at its height; if it is not seen from there, to that distance on
-        the line it was first seen along), look at it from a few headings, verify the merged
-        views of each object seen there (two may lie side by side); confirmed: drive inside
-        the stop radius and return True."""
-        cfg = self.config
-        yield Mark("verifying")
-        look = max(cfg.stop_radius, self._view_distance(sighting.z, 0.0))
-        radii = (look, *(r for r in cfg.approach_fallbacks if r > look))
-        views, here = yield from self._close_views(sighting, [(sighting.xy, r) for r in radii])
-        if not views:  # occluded from there: come closer along the line it was seen on
-            away = sighting.seen_from - sighting.xy
-            point = sighting.xy + look * away / max(float(np.linalg.norm(away)), 1e-9)
-            standpoint = [(point, cfg.standpoint_radius)]
-            views, here = yield from self._close_views(sighting, standpoint)
-        if not views:
-            self._rejected.append(sighting.xy)
-            self._note(
-                "verify",
-                f"{what}: no {self.category} seen close up at {_xy(sighting.xy)} "
-                f"(last from {float(np.linalg.norm(here - sighting.xy)):.1f} m)",
-            )
-            return False
-        for one_object in group(views, cfg.instance_radius):
-            merged = merge(one_object)
-            answer = yield Ask(lambda m=merged: self.vlm.verify(self.query, m.view()), "verify")
-            if self._positive(answer, cfg.close_confidence):
-                break
-            self._rejected.append(merged.xy)
-            confidence = f"{answer.confidence:.2f}" if answer.ok else answer.error
-            self._note(
-                "verify",
-                f"{what}: close up, {_described(merged)} is not the one asked for ({confidence})",
-            )
-        else:
-            return False
-        if np.linalg.norm(self.pose().xy - merged.xy) > cfg.stop_radius + cfg.stop_tolerance:
-            yield Send(GoTo(merged.xy, cfg.stop_radius, "target", cfg.stop_tolerance))
-            yield from _arrival()
-        self._note(
-            "stop",
-            f"STOP at {_xy(self.pose().xy)}: {_described(merged)} confirmed at close range "
-            f"({answer.confidence:.2f})",
-        )
-        return True
-
-    def _close_views(
-        self, sighting: Sighting, standpoints: list[tuple[np.ndarray, float]]
-    ) -> Generator[Effect, Any, tuple[list[Sighting], np.ndarray]]:
-        """Drive within radius of the first reachable of the (point, radius) standpoints, look
-        at the candidate at each close angle; its views there, and where from."""
-        cfg = self.config
-        for point, radius in standpoints:
-            yield Send(GoTo(point, radius, "candidate", cfg.stop_tolerance))
-            if (yield from _arrival()).reached:
-                break
-        here, views = self.pose().xy, []
-        for angle in cfg.close_angles:
-            yield Send(Face(here + _rotate(sighting.xy - here, angle), "candidate"))
-            yield from _arrival()
-            observation = yield Look()
-            views += [
-                view
-                for view in sightings(observation, self.category, cfg.min_detection_score)
-                if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
-            ]
-        return views, here
-
-    def _check_sighting(self, sighting: Sighting) -> Generator[Effect, Any, bool]:
-        """A candidate confirmed on the move: check it at close range."""
-        self._note("sighting", f"{sighting.label} at {_xy(sighting.xy)} plausible on the move")
-        found = yield from self._close_check(sighting, "sighting")
-        yield Mark("searching")
-        return found
-
     # ------------------------------------------------------------------ on-the-move checks
 
     def watch(self, observation: Observation) -> Sequence[Ask]:
-        self._camera = CameraView.of(observation.frame, self.pose())
-        if self.category is None:
-            return ()
-        for sighting in sightings(observation, self.category, self.config.min_detection_score):
-            if self._near(sighting.xy, self._checked) or self._near(sighting.xy, self._rejected):
-                continue
-            self._checked.append(sighting.xy)
-            return [
-                Ask(lambda s=sighting: self.vlm.verify(self.query, s.view()), "verify", sighting)
-            ]
-        return ()
+        return self.verifier.watch(observation)
 
     def interrupts(self, ask: Ask, answer: Any) -> bool:
-        return self._positive(answer, self.config.confirm_confidence)
+        return self.verifier.interrupts(ask, answer)
 
     # ------------------------------------------------------------------ helpers
-
-    @staticmethod
-    def _positive(answer: Any, confidence: float) -> bool:
-        return bool(answer.ok and answer.is_target and answer.confidence >= confidence)
-
-    def _near(self, xy: np.ndarray, places: list[np.ndarray]) -> bool:
-        return any(np.linalg.norm(xy - p) <= self.config.revisit_radius for p in places)
 
     def _leaf_radius(self, leaf: SSTNode) -> float:
         """m from a leaf's centre to stand to look at it: near enough, and far enough for the
@@ -310,15 +211,7 @@ class SearchPlanner:
         box = leaf.key.box
         near = min(cfg.pillar_radius + math.hypot(*box.size[:2]) / 2.0, cfg.pillar_radius_max)
         top = box.center[2] + box.size[2] / 2.0 + cfg.view_height
-        return max(near, self._view_distance(top, min(box.size[:2]) / 2.0))
-
-    def _view_distance(self, z: float, offset: float) -> float:
-        """m: how far (at most `view_radius_max`) the robot stands from a point `offset` m
-        beyond a point at height `z` for the camera to see the latter (0 before any frame)."""
-        if self._camera is None:
-            return 0.0
-        distance = self._camera.min_distance(z, self.config.view_margin) + offset
-        return min(distance, self.config.view_radius_max)
+        return max(near, self.verifier.view_distance(top, min(box.size[:2]) / 2.0))
 
     def _room_radius(self) -> float:
         return self.config.pillar_radius_max
@@ -362,26 +255,3 @@ class SearchPlanner:
             f"next: {choice.leaf} ({text[:80]}), chosen at the {choice.level} level "
             f"({choice.node}, utility {choice.utility:.3f})",
         )
-
-
-def _arrival() -> Generator[Effect, Any, Arrival]:
-    """Wait for the controller to finish, ignoring on-the-move interrupts (used while a
-    verification is already under way)."""
-    outcome = yield Arrive()
-    while isinstance(outcome, Interrupt):
-        outcome = yield Arrive()
-    return outcome
-
-
-def _rotate(vector: np.ndarray, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1]])
-
-
-def _described(sighting: Sighting) -> str:
-    attributes = ", ".join(sighting.attributes.values()) or "no attributes read"
-    return f"{sighting.label} ({attributes})"
-
-
-def _xy(xy: np.ndarray) -> str:
-    return f"({xy[0]:.2f}, {xy[1]:.2f})"
