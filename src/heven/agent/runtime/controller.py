@@ -13,6 +13,9 @@ At every tick (>= 20 Hz) it takes the newest command from the `CommandQueue`:
 When a motion is blocked, the cells just ahead of the robot are marked as obstacles on a copy
 of the map and the path is re-planned from where the robot stands; after `max_replans`
 re-plans for one target, or when no path exists, the target is UNREACHABLE.
+
+`set_grid` replaces the map (a planner that maps as it goes): the marked obstacles are carried
+over by position and a drive under way is re-planned on the new map at the next tick.
 """
 
 from __future__ import annotations
@@ -111,6 +114,7 @@ class ReactiveController:
         self.replans = 0  # for the current GoTo
         self.plans = 0  # over the episode
         self.blocked_ticks = 0
+        self._regrid = False  # a new map since the last plan
 
     @property
     def done(self) -> bool:
@@ -120,8 +124,13 @@ class ReactiveController:
     def tick(self, pose: Pose2D) -> VelocityCommand:
         """The command for this tick at `pose`, after taking any new command from the queue."""
         command = self.queue.take()
+        plans = self.plans
         if command is not None:
             self._accept(command, pose)
+        if self._regrid:
+            self._regrid = False
+            if self.status is ControlStatus.MOVING and self.plans == plans:
+                self._plan(pose)
         if self.status is ControlStatus.FACING:
             return self._face(pose)
         if self.status is not ControlStatus.MOVING:
@@ -134,6 +143,28 @@ class ReactiveController:
         if self.follower.arrived:
             self.status = ControlStatus.ARRIVED
         return velocity
+
+    def set_grid(self, grid: FloorGrid) -> None:
+        """Plan on `grid` from now on (same resolution), keeping the obstacles marked after
+        blocked motions where they lie; a drive under way is re-planned at the next tick."""
+        if grid.resolution != self._base.resolution:
+            raise InputError(
+                f"a new map must keep the resolution {self._base.resolution} m "
+                f"(got {grid.resolution} m)"
+            )
+        marked = np.zeros(grid.shape, dtype=bool)
+        if self._marked.any():
+            cells = grid.to_cell(self._base.to_world(np.argwhere(self._marked)))
+            h, w = grid.shape
+            inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+            marked[cells[inside, 0], cells[inside, 1]] = True
+        self._base, self._marked = grid, marked
+        self.grid = grid
+        if marked.any():
+            self.grid = FloorGrid(
+                grid.free & ~marked, grid.origin, grid.resolution, grid.snap_distance
+            )
+        self._regrid = True
 
     def report(self, result: MotionResult) -> None:
         if result.blocked:

@@ -6,11 +6,14 @@ clock (an event loop executes it, holding a VLM answer back for its modelled lat
 
 - `Ask(call)`: run a VLM call; resumed with its result (which has a `usage`).
 - `Send(command)`: put a command in the controller's queue; resumed at once with None.
-- `Arrive()`: wait for the controller to finish the current GoTo or Face; resumed with an
-  `Arrival`, or with an `Interrupt` when on-the-move verification confirms a candidate.
+- `Arrive(timeout)`: wait for the controller to finish the current GoTo or Face; resumed with
+  an `Arrival`, or with an `Interrupt` when on-the-move verification confirms a candidate, or
+  (with a timeout, s of clock time) with `Elapsed` when the command still runs by then.
 - `Look()`: take one observation (the robot standing still); resumed with it.
 - `Mark(phase)`: what the robot is doing from now on ("searching" or "verifying"), for the
   episode's time split.
+- `Remap(grid)`: the controller plans on this floor grid from now on (a planner that maps
+  as it goes: the no-memory baseline); resumed at once with None.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from typing import Any, Protocol
 
 from heven.agent.runtime.commands import Command
 from heven.core import Observation
+from heven.core.grid import FloorGrid
 
 
 @dataclass(frozen=True)
@@ -39,7 +43,10 @@ class Send:
 
 @dataclass(frozen=True)
 class Arrive:
-    pass
+    """timeout: s of clock time after which the planner is resumed with `Elapsed` if the
+    controller is still busy (None: wait for the arrival)."""
+
+    timeout: float | None = None
 
 
 @dataclass(frozen=True)
@@ -50,6 +57,11 @@ class Look:
 @dataclass(frozen=True)
 class Mark:
     phase: str
+
+
+@dataclass(frozen=True)
+class Remap:
+    grid: FloorGrid
 
 
 @dataclass(frozen=True)
@@ -66,7 +78,12 @@ class Interrupt:
     tag: Any
 
 
-Effect = Ask | Send | Arrive | Look | Mark
+@dataclass(frozen=True)
+class Elapsed:
+    """An `Arrive`'s timeout passed with the command still running (it goes on)."""
+
+
+Effect = Ask | Send | Arrive | Look | Mark | Remap
 
 
 @dataclass(frozen=True)

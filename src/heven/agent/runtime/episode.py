@@ -9,7 +9,7 @@ from typing import Any
 from heven.agent.runtime.commands import CommandQueue, Face, GoTo, Halt
 from heven.agent.runtime.config import RuntimeConfig
 from heven.agent.runtime.controller import ControlStatus, ReactiveController
-from heven.agent.runtime.effects import Ask, Mark, Planner, Send
+from heven.agent.runtime.effects import Ask, Mark, Planner, Remap, Send
 from heven.agent.runtime.record import EpisodeRecord, VLMCall
 from heven.core import Robot, motion_steps
 from heven.core.grid import FloorGrid
@@ -40,7 +40,7 @@ class EpisodeBase:
     # ------------------------------------------------------------------ planner effects
 
     def apply_simple(self, effect: Any) -> bool:
-        """Carry out a Send or a Mark; False for any other effect."""
+        """Carry out a Send, a Mark or a Remap; False for any other effect."""
         if isinstance(effect, Send):
             self.queue.put(effect.command, self.robot.clock.now())
             self._sent_since_tick = isinstance(effect.command, GoTo | Face)
@@ -49,6 +49,9 @@ class EpisodeBase:
             return True
         if isinstance(effect, Mark):
             self.phase = effect.phase
+            return True
+        if isinstance(effect, Remap):
+            self.controller.set_grid(effect.grid)
             return True
         return False
 

@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from heven.agent.runtime.config import RuntimeConfig
-from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look, Planner
+from heven.agent.runtime.effects import Arrival, Arrive, Ask, Elapsed, Interrupt, Look, Planner
 from heven.agent.runtime.episode import EpisodeBase
 from heven.agent.runtime.record import EpisodeRecord
 from heven.core import Robot
@@ -95,12 +95,16 @@ class ThreadedEpisode(EpisodeBase):
         if isinstance(effect, Ask):
             return self._call(effect)
         if isinstance(effect, Arrive):
+            clock = self.robot.clock
+            deadline = None if effect.timeout is None else clock.now() + effect.timeout
             with self._changed:
                 while not self.ended:
                     if self._interrupt:
                         return Interrupt(self._interrupt.pop(0))
                     if self.arrival_ready():
                         return Arrival(self.arrived())
+                    if deadline is not None and clock.now() >= deadline:
+                        return Elapsed()
                     self._changed.wait(_WAIT_S)
                     self.queue.beat(self.robot.clock.now())
             return Arrival(False)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from heven.agent.runtime.config import RuntimeConfig
-from heven.agent.runtime.effects import Arrival, Arrive, Ask, Interrupt, Look, Planner
+from heven.agent.runtime.effects import Arrival, Arrive, Ask, Elapsed, Interrupt, Look, Planner
 from heven.agent.runtime.episode import EpisodeBase
 from heven.agent.runtime.record import EpisodeRecord
 from heven.agent.runtime.scheduler import EventScheduler
@@ -30,6 +30,7 @@ class VirtualEpisode(EpisodeBase):
         self.scheduler = EventScheduler(self.robot.clock)
         self._plan = self.planner.run()
         self._waiting: str | None = None
+        self._deadline: float | None = None  # of the Arrive waited for
         self._interrupt: list[Any] = []
         self._resume(None)
         while not self.ended:
@@ -46,6 +47,14 @@ class VirtualEpisode(EpisodeBase):
             if self._waiting == "arrive" and self.arrival_ready() and not self.ended:
                 self._waiting = None
                 self._resume(Arrival(self.arrived()))
+            elif (
+                self._waiting == "arrive"
+                and self._deadline is not None
+                and self.robot.clock.now() >= self._deadline
+                and not self.ended
+            ):
+                self._waiting = None
+                self._resume(Elapsed())
         return self.record
 
     def _resume(self, value: Any) -> None:
@@ -80,6 +89,8 @@ class VirtualEpisode(EpisodeBase):
                     value = Arrival(self.arrived())
                 else:
                     self._waiting = "arrive"
+                    now = self.robot.clock.now()
+                    self._deadline = None if effect.timeout is None else now + effect.timeout
                     return
                 continue
             raise TypeError(f"unknown planner effect {effect!r}")
