@@ -60,7 +60,8 @@ def test_oracle_stops_at_the_step_limit(two_rooms):
 
 def test_the_route_gives_up_the_margin_before_the_goal_depth(two_rooms_data):
     """A 0.7 m door: passable by the 0.5 m robot with the grid's clearance, not with the
-    0.1 m safety margin on each side, so the route keeps the deep goal on the plain grid."""
+    0.1 m safety margin on each side, so the route keeps the deep goal through the door's
+    slow cells."""
     walls = {wall["id"]: wall for wall in two_rooms_data["walls"]}
     walls["inner-south"]["b"] = [4, 1.5 - 0.35]
     walls["inner-north"]["a"] = [4, 1.5 + 0.35]
@@ -68,7 +69,9 @@ def test_the_route_gives_up_the_margin_before_the_goal_depth(two_rooms_data):
     scene = parse_scene(two_rooms_data)
     start = np.array([7.5, 0.6])
     grid, goal = plan_route(scene, 0.25, start, TABLE_XY)
-    assert grid.config.robot_radius == pytest.approx(0.25)
+    assert np.array_equal(grid.free, NavGrid.from_scene(scene, robot_radius=0.25).free)
     assert np.array_equal(goal, grid.success_region(TABLE_XY, OracleConfig().goal_radius))
+    path = grid.shortest_path(start, goal)
+    assert path_length(path) < 20.0  # through the door, at the slow speed
     with pytest.raises(InputError, match="no way"):
         plan_route(scene, 0.45, start, TABLE_XY)

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from heven.agent.runtime.follower import CLOSE_QUARTERS, FollowerConfig, FollowStatus, PathFollower
 from heven.core import InputError, Robot, VelocityCommand, motion_steps
@@ -22,6 +23,9 @@ log = logging.getLogger(__name__)
 
 # Close-quarters driving that stops within 5 cm of the path's end, well inside the goal region.
 ORACLE_FOLLOWER = dataclasses.replace(CLOSE_QUARTERS, goal_tolerance=0.05)
+# After a blocked motion: a short look-ahead and turning in place from 10 degrees, so that the
+# follower keeps to the path round the corner it cut instead of cutting it again.
+CAREFUL_FOLLOWER = dataclasses.replace(ORACLE_FOLLOWER, lookahead=0.15, turn_in_place=0.17)
 
 
 @dataclass(frozen=True)
@@ -29,19 +33,24 @@ class OracleConfig:
     """step_limit: benchmark steps after which the drive ends unfinished. observe_every: take a
     camera frame every this many steps of motion (sensing cost, as an agent would pay it).
     max_replans: new shortest paths allowed after the robot reports a blocked motion, each after
-    reversing `backoff_ticks` ticks at `backoff_speed` m/s (or until that is blocked too).
-    safety_margin: m, paths are planned for a robot this much wider than it is, so that the
-    follower's corner cutting and contact tolerances never touch an obstacle. goal_radius: m,
+    reversing `backoff_ticks` ticks at `backoff_speed` m/s (or until that is blocked too) and
+    followed with `careful_follower`.
+    safety_margin: m, paths keep this much more than the robot's radius from obstacles, so
+    that the follower's corner cutting and contact tolerances never touch one, where there is
+    room: cells within the margin count as `margin_speed` times slower, so that a path goes
+    through them only where no roomier way exists. goal_radius: m,
     the oracle drives to floor within this distance of the target, inside the 1.0 m success
     radius by more than the follower's arrival tolerance. (`plan_route` gives both up where
     they leave no way.)"""
 
     step_limit: float = 500.0
     safety_margin: float = 0.1
+    margin_speed: float = 0.2
     goal_radius: float = 0.8
     observe_every: float = 1.0
     max_replans: int = 20
     follower: FollowerConfig = ORACLE_FOLLOWER
+    careful_follower: FollowerConfig = CAREFUL_FOLLOWER
     backoff_ticks: int = 8
     backoff_speed: float = 0.2
 
@@ -65,21 +74,24 @@ def plan_route(
     target_xy: np.ndarray,
     config: OracleConfig | None = None,
     success_radius: float = 1.0,
-) -> tuple[NavGrid, np.ndarray]:
-    """The ground-truth grid the oracle plans on and its goal region (H, W) bool: obstacles
-    inflated by the robot's radius plus the safety margin, the goal the floor within
-    `goal_radius` of the target. Where that leaves no way from the start to the goal (a tight
-    door, a target beside a bed), the margin and then the goal's depth are given up, in that
-    order, down to the plain grid and the full success radius. InputError if even that fails."""
+) -> tuple[FloorGrid, np.ndarray]:
+    """The ground-truth grid the oracle drives on and its goal region (H, W) bool. The grid is
+    the robot's free space whose cells nearer an obstacle than `safety_margin` beyond the
+    robot's radius are slow (`margin_speed`): paths keep that margin wherever they can (the
+    middle of a doorway, not its jamb: the follower cuts corners) and give it up only where
+    there is no other way. The goal is the floor within `goal_radius` of the target, else
+    within the success radius less twice the follower's arrival tolerance, else on it.
+    InputError if no goal can be reached."""
     cfg = config or OracleConfig()
-    # fallbacks: inside the success radius by twice the follower's arrival tolerance, then on it
+    plain = NavGrid.from_scene(scene, robot_radius=robot_radius)
+    inward = ndimage.distance_transform_edt(plain.free) * plain.resolution  # m into the free
+    speed = np.where(inward > cfg.safety_margin, 1.0, cfg.margin_speed)
+    grid = FloorGrid(plain.free, plain.origin, plain.resolution, plain.snap_distance, speed=speed)
     inside = success_radius - 2.0 * cfg.follower.goal_tolerance
     for radius in (cfg.goal_radius, inside, success_radius):
-        for margin in (cfg.safety_margin, 0.0):
-            grid = NavGrid.from_scene(scene, robot_radius=robot_radius + margin)
-            goal = grid.success_region(target_xy, radius)
-            if math.isfinite(grid.geodesic_distance(start_xy, goal)):
-                return grid, goal
+        goal = grid.success_region(target_xy, radius)
+        if math.isfinite(grid.geodesic_distance(start_xy, goal)):
+            return grid, goal
     x, y = (float(v) for v in start_xy)
     raise InputError(f"the oracle finds no way from ({x:.2f}, {y:.2f}) to the target")
 
@@ -114,6 +126,7 @@ def drive_to_region(
                 poses.append(result.pose.to_list())
                 if result.blocked:
                     break
+            follower = PathFollower(cfg.careful_follower)
             follower.set_path(grid.shortest_path(robot.pose.xy, goal))
         result = robot.send_command(follower.command(robot.pose))
         follower.report(result)

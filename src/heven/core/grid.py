@@ -49,6 +49,9 @@ class FloorGrid:
     grid's lower-left corner, metres. resolution: cell side, metres. snap_distance: metres; a
     query point in a non-free cell is moved to the nearest free cell if that is at most this
     far, else it counts as unreachable. cache_size: distance fields kept (one float64 a cell).
+    speed: optional (H, W) relative driving speed in (0, 1] of the free cells: paths then take
+    least travel time (keeping to fast cells where the detour is worth it, e.g. the middle of
+    a doorway) instead of least length; geodesic distances stay lengths.
     """
 
     def __init__(
@@ -58,6 +61,7 @@ class FloorGrid:
         resolution: float,
         snap_distance: float = 0.3,
         cache_size: int = 32,
+        speed: np.ndarray | None = None,
     ) -> None:
         free = np.asarray(free, dtype=bool)
         if free.ndim != 2:
@@ -74,6 +78,12 @@ class FloorGrid:
         self.snap_distance = float(snap_distance)
         self.cache_size = int(cache_size)
         self._fields: OrderedDict[bytes, np.ndarray] = OrderedDict()
+        self.speed = None
+        if speed is not None:
+            speed = np.asarray(speed, dtype=float)
+            if speed.shape != free.shape or not (speed[free] > 0).all() or (speed > 1).any():
+                raise InputError("a floor grid's speed is (H, W) in (0, 1] on the free cells")
+            self.speed = speed
 
     # ----------------------------------------------------------------- cells and points
 
@@ -184,22 +194,26 @@ class FloorGrid:
         distance is to the region's boundary (half a cell beyond the outer goal cells). Fields
         are cached per goal mask.
         """
+        return self._field(goal_mask, timed=False)
+
+    def _field(self, goal_mask: np.ndarray, timed: bool) -> np.ndarray:
+        """The distance field (`timed`: the travel-time field under `speed`), cached."""
         goal = np.asarray(goal_mask, dtype=bool)
         if goal.shape != self.shape:
             raise InputError(f"goal mask has shape {goal.shape}, the grid {self.shape}")
         goal = goal & self.free
-        key = hashlib.blake2b(np.packbits(goal).tobytes(), digest_size=16).digest()
+        key = bytes([timed]) + hashlib.blake2b(np.packbits(goal).tobytes(), digest_size=16).digest()
         if key in self._fields:
             self._fields.move_to_end(key)
             return self._fields[key]
-        field = self._compute_field(goal)
+        field = self._compute_field(goal, self.speed if timed else None)
         field.flags.writeable = False
         self._fields[key] = field
         if len(self._fields) > self.cache_size:
             self._fields.popitem(last=False)
         return field
 
-    def _compute_field(self, goal: np.ndarray) -> np.ndarray:
+    def _compute_field(self, goal: np.ndarray, speed: np.ndarray | None) -> np.ndarray:
         field = np.full(self.shape, np.inf)
         goal_labels = np.unique(self._labels[goal])
         connected = np.isin(self._labels, goal_labels[goal_labels > 0])
@@ -207,7 +221,10 @@ class FloorGrid:
         if not (connected & ~goal).any():
             return field  # no goal, or the goal covers its whole component
         phi = np.ma.MaskedArray(np.where(goal, -1.0, 1.0), mask=~connected)
-        marched = skfmm.distance(phi, dx=self.resolution, order=2)
+        if speed is None:
+            marched = skfmm.distance(phi, dx=self.resolution, order=2)
+        else:
+            marched = skfmm.travel_time(phi, np.where(connected, speed, 1.0), self.resolution)
         reached = connected & ~goal & ~np.ma.getmaskarray(marched)
         field[reached] = np.asarray(marched)[reached]
         return field
@@ -226,12 +243,14 @@ class FloorGrid:
         return value + moved if math.isfinite(value) else math.inf
 
     def shortest_path(self, start_xy: np.ndarray, goal_mask: np.ndarray) -> np.ndarray:
-        """Waypoints (N, 2), metres, of a shortest path from `start_xy` into the goal region:
+        """Waypoints (N, 2), metres, of a shortest path (the quickest under `speed`; its
+        corners cut only through cells as fast as the cells they skip) from `start_xy` into
+        the goal region:
         the start itself, then corners of the path, ending at a cell centre inside the region
         (a single waypoint if the start is inside it). Raise InputError if unreachable.
         Its length is `path_length(waypoints)`."""
         start_xy = np.asarray(start_xy, dtype=float).reshape(2)
-        field = self.distance_field(goal_mask)
+        field = self._field(goal_mask, timed=self.speed is not None)
         snapped = self._snap(start_xy)
         if snapped is None or not math.isfinite(field[snapped[0][0], snapped[0][1]]):
             raise InputError(f"no path from ({start_xy[0]:.2f}, {start_xy[1]:.2f}) to the goal")
@@ -269,19 +288,27 @@ class FloorGrid:
             current = best
         return np.array(path)
 
-    def _line_of_sight(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether the straight segment between cells `a` and `b` crosses free cells only."""
+    def _line_of_sight(self, a: np.ndarray, b: np.ndarray, slowest: float = 0.0) -> bool:
+        """Whether the straight segment between cells `a` and `b` crosses free cells only (of
+        speed >= `slowest` when the grid has a speed)."""
         n = int(np.ceil(_LOS_SAMPLES_PER_CELL * np.linalg.norm(b - a))) + 1
         samples = np.rint(np.linspace(a, b, n)).astype(int)
-        return bool(self.free[samples[:, 0], samples[:, 1]].all())
+        rows, cols = samples[:, 0], samples[:, 1]
+        if not self.free[rows, cols].all():
+            return False
+        return self.speed is None or bool((self.speed[rows, cols] >= slowest).all())
 
     def _pull_taut(self, cells: np.ndarray) -> np.ndarray:
         """The cell path reduced to corners (K, 2): from each corner, jump to the farthest
-        later cell still in line of sight."""
+        later cell still in line of sight (through cells no slower than those skipped)."""
+        speeds = None if self.speed is None else self.speed[cells[:, 0], cells[:, 1]]
         corners = [0]
         while corners[-1] < len(cells) - 1:
             anchor, reach = corners[-1], corners[-1] + 1
-            while reach + 1 < len(cells) and self._line_of_sight(cells[anchor], cells[reach + 1]):
+            while reach + 1 < len(cells):
+                slowest = 0.0 if speeds is None else float(speeds[anchor : reach + 2].min())
+                if not self._line_of_sight(cells[anchor], cells[reach + 1], slowest):
+                    break
                 reach += 1
             corners.append(reach)
         return cells[corners]
