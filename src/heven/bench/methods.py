@@ -5,12 +5,16 @@ shortest path: the upper bound (`bench.oracle`). "flat-memory" is the flat-memor
 DESIGN.md (3D-Mem / ConceptGraphs style): the whole object memory shown to the VLM in one call,
 its objects visited best score first with no travel cost, the robot waiting for the VLM
 before it moves; it runs the same perception, VLM, verification and controller as HEVEN.
+"no-memory" is the no-memory baseline (`heven.agent.baselines.no_memory`): no SST and no map,
+frontier exploration on the map it builds during the episode, the same on-the-move and
+close-range verification, VLM and controller.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from heven.agent.baselines import NoMemoryConfig
 from heven.agent.search import SearchConfig
 from heven.core import InputError
 
@@ -21,13 +25,15 @@ ALL_CHILDREN = 1_000_000
 @dataclass(frozen=True)
 class Method:
     """name: as given to --methods. kind: "heven" (the search planner on the SST of depth
-    `sst_depth`) or "oracle". search: the engine's config."""
+    `sst_depth`), "no-memory" (the no-memory planner, `no_memory` its config) or "oracle".
+    search: the engine's config (for "no-memory", its verification settings)."""
 
     name: str
     kind: str
     sst_depth: int = 3
     search: SearchConfig = field(default_factory=SearchConfig)
     description: str = ""
+    no_memory: NoMemoryConfig = field(default_factory=NoMemoryConfig)
 
 
 METHODS: dict[str, Method] = {
@@ -67,6 +73,11 @@ METHODS: dict[str, Method] = {
             sst_depth=0,
             search=SearchConfig(k=ALL_CHILDREN, speculative=False, strategy="score"),
             description="baseline: flat memory shown whole to the VLM, blocking, no travel cost",
+        ),
+        Method(
+            "no-memory",
+            "no-memory",
+            description="baseline: no memory, frontier exploration, verification on the move",
         ),
         Method("oracle", "oracle", description="knows the target, drives the shortest path"),
     )

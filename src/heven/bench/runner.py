@@ -3,7 +3,8 @@ and score against ground truth.
 
 Ground truth enters only through `score_episode` (and the oracle, which is defined by knowing
 the target). The agent sees the start pose, its own memory (SST and floor grid from memory
-construction), the query, and the observations of the simulated robot.
+construction; none for the no-memory baseline), the query, and the observations of the
+simulated robot.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from heven.agent.baselines import NoMemoryPlanner
 from heven.agent.runtime import RuntimeConfig, run_virtual
 from heven.agent.search import SearchPlanner
 from heven.bench.episodes import Episode, target_and_distractors
@@ -72,17 +74,28 @@ def run_search(
     robot: SimRobot,
     query: str,
     method: Method,
-    memory: SceneMemory,
+    memory: SceneMemory | None,
     vlm: VLM,
     config: EpisodeConfig | None = None,
 ) -> AgentRun:
-    """Run a search method for `query` from the robot's pose, on the virtual clock."""
+    """Run a search method for `query` from the robot's pose, on the virtual clock (the
+    no-memory method ignores `memory`)."""
     cfg = config or EpisodeConfig()
-    sst = memory.ssts[method.sst_depth]
-    planner = SearchPlanner(
-        sst, vlm, query, memory.grid, lambda: robot.pose, robot.clock, method.search
-    )
-    record = run_virtual(robot, planner, memory.grid, cfg.runtime)
+    planner: SearchPlanner | NoMemoryPlanner
+    if method.kind == "no-memory":
+        planner = NoMemoryPlanner(
+            vlm, query, lambda: robot.pose, robot.clock, method.search, method.no_memory
+        )
+        grid = planner.grid
+    else:
+        if memory is None:
+            raise ValueError(f"method {method.name} needs the scene's memory")
+        sst = memory.ssts[method.sst_depth]
+        planner = SearchPlanner(
+            sst, vlm, query, memory.grid, lambda: robot.pose, robot.clock, method.search
+        )
+        grid = memory.grid
+    record = run_virtual(robot, planner, grid, cfg.runtime)
     t = record.times
     return AgentRun(
         record.poses(),
@@ -137,7 +150,7 @@ def run_episode(
     config: EpisodeConfig | None = None,
 ) -> EpisodeRun:
     """Run `method` on `episode` in `scene` and score it. `memory` and `vlm` are needed by
-    the search methods, not by the oracle."""
+    the search methods (the no-memory one needs only `vlm`), not by the oracle."""
     cfg = config or EpisodeConfig()
     target, distractors = target_and_distractors(scene, episode)
     detector = SimulatedDetector(scene, DetectorConfig(seed=detector_seed(seed, episode.id)))
@@ -155,7 +168,7 @@ def run_episode(
             times = SearchTime(drive.moving_seconds, drive.moving_seconds)
             run = AgentRun(drive.trajectory, drive.end_reason, "", times)
         else:
-            if memory is None or vlm is None:
+            if vlm is None or (memory is None and method.kind != "no-memory"):
                 raise ValueError(f"method {method.name} needs the scene's memory and a VLM")
             run = run_search(robot, episode.query, method, memory, vlm, cfg)
     result = score_episode(
