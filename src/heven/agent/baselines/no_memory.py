@@ -13,7 +13,9 @@ only, and finds the target the way HEVEN's planner does while moving (`search.Ve
    within `escape_radius` at `escape_clearance`), hand the controller the current map
    (`Remap`) and drive to the frontier's goal; every `reselect_every` s of driving the map has
    grown and the frontier is chosen again. On arrival, face the frontier and look. A goal
-   reached `max_visits` times, or unreachable, is blacklisted.
+   reached `max_visits` times, or unreachable, is blacklisted. After an unreachable drive
+   (the robot may be pressed against something its map lacks: the controller gives up after
+   its re-plans) it turns round and drives `backoff` m away, as the explorer backs off.
 4. Every frame taken while moving is added to the map, and its candidates of the target
    category go to the VLM `verify` (`Verifier.watch`); a positive answer interrupts the drive
    for the close-range check (`Verifier.close_check`); a confirmed target ends with STOP.
@@ -70,17 +72,24 @@ class NoMemoryConfig:
     construction uses: occupancy map, frontier selection, `planning_radius`, escape,
     `max_visits`). reselect_every: s of driving between re-selections of the frontier (the
     explorer's 40 ticks at 20 Hz). look_headings: headings of the turn in place at the start
-    (a full circle). goal_radius: m, how near a frontier's goal the robot drives."""
+    (a full circle). goal_radius: m, how near a frontier's goal the robot drives. backoff: m
+    driven away after an unreachable drive (beyond the controller's obstacle mark, 0.2 m
+    ahead)."""
 
     explore: ExploreConfig = field(default_factory=ExploreConfig)
     reselect_every: float = 2.0
     look_headings: int = 4
     goal_radius: float = 0.15
+    backoff: float = 0.3
 
     def __post_init__(self) -> None:
-        if self.reselect_every <= 0 or self.look_headings < 0 or self.goal_radius <= 0:
+        if (
+            self.reselect_every <= 0
+            or self.look_headings < 0
+            or min(self.goal_radius, self.backoff) <= 0
+        ):
             raise InputError(
-                f"no-memory: reselect_every > 0, look_headings >= 0, goal_radius > 0: {self}"
+                f"no-memory: reselect_every, goal_radius, backoff > 0, look_headings >= 0: {self}"
             )
 
 
@@ -147,6 +156,8 @@ class NoMemoryPlanner:
             if not outcome.reached:
                 self._note("go", f"frontier goal {xy_text(frontier.goal)} unreachable: banned")
                 self._ban(frontier.goal)
+                if (yield from self._back_off()):
+                    return self._stop()
                 continue
             self._record_visit(frontier.goal)
             if (yield from self._face(frontier.centroid)):
@@ -197,6 +208,18 @@ class NoMemoryPlanner:
         if (yield from self._wait()):
             return True
         return (yield from self._look())
+
+    def _back_off(self) -> Generator[Effect, Any, bool]:
+        """Turn round and drive `backoff` m away from where the robot faced; True when a
+        candidate seen meanwhile was confirmed."""
+        pose = self.pose()
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        away = pose.xy - self.config.backoff * heading
+        yield Send(Face(away, "back off"))
+        if (yield from self._wait()):
+            return True
+        yield Send(GoTo(away, self.config.goal_radius, "back off"))
+        return (yield from self._wait())
 
     def _wait(self) -> Generator[Effect, Any, bool]:
         """Wait for the controller; a candidate confirmed on the way is checked at close
