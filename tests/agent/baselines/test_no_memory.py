@@ -8,12 +8,14 @@ import sys
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import pytest
 from tests.mocks.box_world import Box, BoxRobot, camera_pose, render_depth, walls_around
+from tests.mocks.grid_robot import GridRobot, floor_grid, open_floor
 from tests.mocks.scripted_vlm import ScriptedVLM
 
 from heven.agent.baselines import NoMemoryPlanner
-from heven.agent.runtime import run_virtual
-from heven.core import Detection, Observation, Pose2D
+from heven.agent.runtime import PlanResult, Remap, run_virtual
+from heven.core import Detection, Observation, Pose2D, wrap_angle
 
 # two rooms, 4 x 3 m and 5 x 3 m, joined by a 1 m door in the wall at x = 4; a table in the
 # west room, a tall shelf in the east room
@@ -153,3 +155,24 @@ def test_the_baseline_never_imports_the_world():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
+
+
+def test_after_an_unreachable_drive_it_turns_round_and_drives_away():
+    blocked = open_floor(6.0, 4.0)
+    robot = GridRobot(blocked, Pose2D(3.0, 2.0, 0.0))
+    planner = NoMemoryPlanner(ScriptedVLM(), "find my wallet", lambda: robot.pose, robot.clock)
+
+    class BackOffOnly:
+        def run(self):
+            yield Remap(floor_grid(blocked))
+            yield from planner._back_off()
+            return PlanResult("gave_up", "backed off")
+
+        watch, interrupts = planner.watch, planner.interrupts
+
+    record = run_virtual(robot, BackOffOnly(), planner.grid)
+    assert record.end_reason == "gave_up"
+    # towards the point `backoff` m behind, arriving within the controller's approach slack
+    assert 0.1 <= 3.0 - robot.pose.x <= planner.config.backoff
+    assert robot.pose.y == pytest.approx(2.0, abs=0.05)
+    assert abs(wrap_angle(robot.pose.yaw - math.pi)) < 0.3  # it faces away now

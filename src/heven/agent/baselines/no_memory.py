@@ -15,7 +15,7 @@ only, and finds the target the way HEVEN's planner does while moving (`search.Ve
    grown and the frontier is chosen again. On arrival, face the frontier and look. A goal
    reached `max_visits` times, or unreachable, is blacklisted. After an unreachable drive
    (the robot may be pressed against something its map lacks: the controller gives up after
-   its re-plans) it turns round and drives `backoff` m away, as the explorer backs off.
+   its re-plans) it turns round and drives a little away, as the explorer backs off.
 4. Every frame taken while moving is added to the map, and its candidates of the target
    category go to the VLM `verify` (`Verifier.watch`); a positive answer interrupts the drive
    for the close-range check (`Verifier.close_check`); a confirmed target ends with STOP.
@@ -65,6 +65,9 @@ from heven.core.grid import FloorGrid
 
 log = logging.getLogger(__name__)
 
+#: m: the back-off drives to within this distance of its point (a GoTo's radius and tolerance).
+_BACKOFF_REACH = 0.05
+
 
 @dataclass(frozen=True)
 class NoMemoryConfig:
@@ -73,8 +76,8 @@ class NoMemoryConfig:
     `max_visits`). reselect_every: s of driving between re-selections of the frontier (the
     explorer's 40 ticks at 20 Hz). look_headings: headings of the turn in place at the start
     (a full circle). goal_radius: m, how near a frontier's goal the robot drives. backoff: m
-    driven away after an unreachable drive (beyond the controller's obstacle mark, 0.2 m
-    ahead)."""
+    behind the robot, the point it drives towards after an unreachable drive (it arrives within
+    the controller's two-cell approach slack of it: 0.1-0.3 m back)."""
 
     explore: ExploreConfig = field(default_factory=ExploreConfig)
     reselect_every: float = 2.0
@@ -210,15 +213,15 @@ class NoMemoryPlanner:
         return (yield from self._look())
 
     def _back_off(self) -> Generator[Effect, Any, bool]:
-        """Turn round and drive `backoff` m away from where the robot faced; True when a
-        candidate seen meanwhile was confirmed."""
+        """Turn round and drive towards the point `backoff` m behind; True when a candidate
+        seen meanwhile was confirmed."""
         pose = self.pose()
         heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
         away = pose.xy - self.config.backoff * heading
         yield Send(Face(away, "back off"))
         if (yield from self._wait()):
             return True
-        yield Send(GoTo(away, self.config.goal_radius, "back off"))
+        yield Send(GoTo(away, _BACKOFF_REACH, "back off", _BACKOFF_REACH))
         return (yield from self._wait())
 
     def _wait(self) -> Generator[Effect, Any, bool]:
