@@ -123,3 +123,11 @@ def test_heven_end_to_end_twice_gives_identical_results(scenes, tmp_path):
     rows = bench_run.read_results(first / "results.jsonl")
     assert {r["end_reason"] for r in rows} <= {"stop", "gave_up", "step_limit"}
     assert "| heven | 2 |" in (first / "report.md").read_text()
+
+
+def test_the_no_memory_baseline_runs_without_building_a_memory(scenes, tmp_path):
+    out = tmp_path / "nomem"
+    summary = bench_run.run_bench(scenes, out, "no-memory", per_scene=1, seed=0)
+    assert summary["methods"]["no-memory"]["episodes"] == 1
+    cache = out / "cache"
+    assert not cache.exists() or not any(cache.iterdir())  # no exploration, no SST

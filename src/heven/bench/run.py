@@ -89,8 +89,10 @@ def run_task(job: BenchJob, episode: Episode, method: Method) -> dict:
     try:
         if method.kind == "oracle":
             return run_episode(scene, episode, method, None, None, job.seed).row
-        memory = _memory(job, episode.scene_id)
         vlm = make_vlm(job.vlm, job.vlm_config)
+        if method.kind == "no-memory":
+            return run_episode(scene, episode, method, None, vlm, job.seed).row
+        memory = _memory(job, episode.scene_id)
         return run_episode(scene, episode, method, memory, vlm, job.seed).row
     except HevenError as error:
         log.error("episode %s (%s) could not run: %s", episode.id, method.name, error)
@@ -177,7 +179,7 @@ def run_bench(
     if not all_episodes:
         raise InputError(f"{scenes}: no usable episode in these scenes")
     save_episodes(all_episodes, out / "episodes.jsonl")
-    depths = tuple(sorted({m.sst_depth for m in chosen if m.kind != "oracle"}))
+    depths = tuple(sorted({m.sst_depth for m in chosen if m.kind == "heven"}))
     job = BenchJob(scene_files, str(out / "cache"), seed, vlm, vlm_config or VLMConfig(), depths)
 
     results = out / RESULTS
@@ -185,7 +187,7 @@ def run_bench(
     _write_rows(results, finished)  # without a line torn by an interruption
     done = {(r["episode"], r["method"]) for r in finished}
     todo = [(e, m) for e in all_episodes for m in chosen if (e.id, m.name) not in done]
-    needed = sorted({e.scene_id for e, m in todo if m.kind != "oracle"})
+    needed = sorted({e.scene_id for e, m in todo if m.kind == "heven"})
     memory_tasks = [(job, scene_id) for scene_id in needed]
     for _ in progress(_pool_map(workers, build_memory, memory_tasks), len(memory_tasks), "memory"):
         pass
