@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from heven.agent.mapping.explore import ExploreConfig
+from heven.agent.mapping.explore import ExploreConfig, planning_grid
 from heven.agent.mapping.frontiers import Frontier, find_frontiers, select_frontier
 from heven.agent.mapping.occupancy import OccupancyMap
 from heven.agent.runtime.commands import Face, GoTo
@@ -305,26 +305,8 @@ class NoMemoryPlanner:
         return self.map.floor_seen is not None
 
     def planning_grid(self) -> FloorGrid:
-        """The explorer's planning grid on the map: the cells traversable at
-        `planning_radius`; a robot stranded off them (its nearest such cell beyond the grid's
-        snap distance, or in a patch smaller than the disc of `escape_radius`) may also use
-        the cells within `escape_radius` that are traversable at `escape_clearance`."""
-        cfg, occupancy = self.config.explore, self.map
-        grid = occupancy.to_floor_grid(cfg.planning_radius)
-        here = self.pose().xy
-        if grid.free.any():
-            nearest = grid.nearest_free(here)
-            row, col = grid.to_cell(nearest)
-            patch = np.count_nonzero(grid.components() == grid.components()[row, col])
-            close = np.linalg.norm(nearest - here) <= grid.snap_distance
-            if close and patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
-                return grid
-        rows, cols = np.indices(grid.shape)
-        centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution
-        centres_y = occupancy.origin[1] + (rows + 0.5) * occupancy.resolution
-        near = np.hypot(centres_x - here[0], centres_y - here[1]) <= cfg.escape_radius
-        escape = near & occupancy.traversable(cfg.escape_clearance)
-        return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
+        """The explorer's planning grid on the map, from where the robot is."""
+        return planning_grid(self.map, self.pose().xy, self.config.explore)
 
     def _plan(self) -> tuple[Frontier, FloorGrid] | None:
         """The frontier to drive to and the grid to drive on, or None (none reachable)."""

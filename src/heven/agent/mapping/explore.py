@@ -66,7 +66,7 @@ class ExploreConfig:
 
     planning_radius: m, clearance kept from occupied cells when planning (the body's 0.25 m
         plus a margin for path-following error). escape_radius, escape_clearance: m, where and
-        how close to obstacles a stranded robot may plan (see `_Explorer.planning_grid`).
+        how close to obstacles a stranded robot may plan (see `planning_grid`).
     step_budget: benchmark steps.
     observe_every: ticks between observations while moving (1: every tick).
     replan_every: ticks between re-selections of the frontier while following a path.
@@ -126,6 +126,27 @@ class ExplorationResult:
     wall_seconds: float
     stop_reason: str
     stats: dict[str, int]
+
+
+def planning_grid(occupancy: OccupancyMap, here: np.ndarray, cfg: ExploreConfig) -> FloorGrid:
+    """The map's cells traversable at `planning_radius`. A robot at `here` (2,) stranded off
+    them (its nearest such cell beyond the grid's snap distance, or in a patch smaller than
+    the disc of `escape_radius`: it started close to obstacles) may also use the cells within
+    `escape_radius` that are traversable at `escape_clearance`, so that it can leave."""
+    grid = occupancy.to_floor_grid(cfg.planning_radius)
+    if grid.free.any():
+        nearest = grid.nearest_free(here)
+        row, col = grid.to_cell(nearest)
+        patch = np.count_nonzero(grid.components() == grid.components()[row, col])
+        close = np.linalg.norm(nearest - here) <= grid.snap_distance
+        if close and patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
+            return grid
+    rows, cols = np.indices(grid.shape)
+    centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution
+    centres_y = occupancy.origin[1] + (rows + 0.5) * occupancy.resolution
+    near = np.hypot(centres_x - here[0], centres_y - here[1]) <= cfg.escape_radius
+    escape = near & occupancy.traversable(cfg.escape_clearance)
+    return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
 
 
 class _Explorer:
@@ -208,26 +229,7 @@ class _Explorer:
         self.observe()
 
     def planning_grid(self) -> FloorGrid:
-        """The map's cells traversable at `planning_radius`. A robot stranded off them (its
-        nearest such cell beyond the grid's snap distance, or in a patch smaller than the disc
-        of `escape_radius`: it started close to obstacles) may also use the cells within
-        `escape_radius` that are traversable at `escape_clearance`, so that it can leave."""
-        cfg, occupancy = self.config, self.map
-        grid = occupancy.to_floor_grid(cfg.planning_radius)
-        pose = self.robot.pose
-        if grid.free.any():
-            nearest = grid.nearest_free(pose.xy)
-            row, col = grid.to_cell(nearest)
-            patch = np.count_nonzero(grid.components() == grid.components()[row, col])
-            close = np.linalg.norm(nearest - pose.xy) <= grid.snap_distance
-            if close and patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
-                return grid
-        rows, cols = np.indices(grid.shape)
-        centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution
-        centres_y = occupancy.origin[1] + (rows + 0.5) * occupancy.resolution
-        near = np.hypot(centres_x - pose.x, centres_y - pose.y) <= cfg.escape_radius
-        escape = near & occupancy.traversable(cfg.escape_clearance)
-        return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
+        return planning_grid(self.map, self.robot.pose.xy, self.config)
 
     def plan(self) -> tuple[Frontier, FloorGrid] | None:
         grid = self.planning_grid()
