@@ -5,32 +5,15 @@ they lie), and `Arrive(timeout)` resumes the planner with `Elapsed` while a driv
 import numpy as np
 import pytest
 from tests.mocks.grid_robot import RESOLUTION, GridRobot, floor_grid, open_floor
+from tests.mocks.script_planner import ScriptPlanner
 
 from heven.agent.runtime.commands import CommandQueue, GoTo
 from heven.agent.runtime.controller import ControlStatus, ReactiveController
-from heven.agent.runtime.effects import Arrival, Arrive, Elapsed, PlanResult, Remap, Send
+from heven.agent.runtime.effects import Arrival, Arrive, Elapsed, Remap, Send
 from heven.agent.runtime.threaded import ThreadedEpisode
 from heven.agent.runtime.virtual import run_virtual
 from heven.core import InputError, Pose2D, WallClock
 from heven.core.grid import FloorGrid
-
-
-class ScriptPlanner:
-    def __init__(self, clock, script):
-        self.clock, self.script, self.log = clock, script, []
-
-    def run(self):
-        for effect in self.script:
-            value = yield effect
-            self.log.append((type(effect).__name__, self.clock.now(), value))
-        return PlanResult("stop", "script done")
-
-    def watch(self, observation):
-        return ()
-
-    def interrupts(self, ask, answer):
-        return False
-
 
 WALL = (2.9, 0.0, 3.1, 3.2)  # a wall across a 6 x 4 m room, a 0.8 m gap at its north end
 

@@ -6,10 +6,11 @@ import math
 import numpy as np
 import pytest
 from tests.mocks.grid_robot import GridRobot, floor_grid, open_floor
+from tests.mocks.script_planner import ScriptPlanner
 
 from heven.agent.runtime.commands import CommandQueue, GoTo
 from heven.agent.runtime.config import RuntimeConfig
-from heven.agent.runtime.effects import Arrival, Arrive, Ask, Mark, PlanResult, Send
+from heven.agent.runtime.effects import Arrival, Arrive, Ask, Mark, Send
 from heven.agent.runtime.scheduler import EventScheduler
 from heven.agent.runtime.threaded import ThreadedEpisode
 from heven.agent.runtime.virtual import run_virtual
@@ -20,25 +21,6 @@ from heven.core import Pose2D, Usage, VirtualClock, WallClock
 class _Answer:
     def __init__(self, latency: float) -> None:
         self.usage = Usage(50, 5, 0, latency)
-
-
-class ScriptPlanner:
-    """Runs a fixed script of effects and records what each resumed with, and when."""
-
-    def __init__(self, clock, script):
-        self.clock, self.script, self.log = clock, script, []
-
-    def run(self):
-        for effect in self.script:
-            value = yield effect
-            self.log.append((type(effect).__name__, self.clock.now(), value))
-        return PlanResult("stop", "script done")
-
-    def watch(self, observation):
-        return ()
-
-    def interrupts(self, ask, answer):
-        return False
 
 
 def ask(latency):

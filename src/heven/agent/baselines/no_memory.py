@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import logging
 import math
-import re
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -59,7 +58,7 @@ from heven.agent.runtime.effects import (
 from heven.agent.search.config import SearchConfig
 from heven.agent.search.planner import Decision
 from heven.agent.search.sightings import Sighting
-from heven.agent.search.verify import Verifier, xy_text
+from heven.agent.search.verify import Verifier, target_category, xy_text
 from heven.core import VLM, Clock, InputError, Observation, Pose2D
 from heven.core.grid import FloorGrid
 
@@ -126,7 +125,9 @@ class NoMemoryPlanner:
 
     def run(self) -> Generator[Effect, Any, PlanResult]:
         parsed = yield Ask(lambda: self.vlm.parse_query(self.query), "parse_query")
-        self.category = self.verifier.category = self._category(parsed)
+        category, kind, text = target_category(parsed, self.query)
+        self._note(kind, text)
+        self.category = self.verifier.category = category
         yield Mark("searching")
         if (yield from self._look_around()):
             return self._stop()
@@ -173,18 +174,6 @@ class NoMemoryPlanner:
         )
         self._note("give_up", reason)
         return PlanResult("gave_up", reason)
-
-    def _category(self, parsed: Any) -> str:
-        if parsed.ok and parsed.category:
-            attributes = ", ".join(f"{k} {v}" for k, v in sorted(parsed.attributes.items()))
-            self._note(
-                "parse", f"target: {parsed.category}" + (f" ({attributes})" if attributes else "")
-            )
-            return parsed.category
-        words = re.findall(r"[a-z_]+", self.query.lower())
-        category = words[-1] if words else "object"
-        self._note("fallback", f"query parsing failed ({parsed.error}); target taken as {category}")
-        return category
 
     def _stop(self) -> PlanResult:
         return PlanResult("stop", f"{self.category} confirmed at close range")

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import logging
 import math
-import re
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -46,7 +45,7 @@ from heven.agent.runtime.effects import (
 from heven.agent.search.config import SearchConfig
 from heven.agent.search.pruning import Pruned, prune
 from heven.agent.search.traversal import Choice, Traversal
-from heven.agent.search.verify import Verifier, arrival, rotate
+from heven.agent.search.verify import Verifier, arrival, rotate, target_category
 from heven.agent.sst.model import SST, SSTNode
 from heven.core import VLM, Clock, Observation, Pose2D
 from heven.core.grid import FloorGrid
@@ -96,7 +95,11 @@ class SearchPlanner:
 
     def run(self) -> Generator[Effect, Any, PlanResult]:
         parsed = yield Ask(lambda: self.vlm.parse_query(self.query), "parse_query")
-        self.category = self.verifier.category = self._category(parsed)
+        category, kind, text = target_category(
+            parsed, self.query, {e.label for e in self.sst.entities()}
+        )
+        self._note(kind, text)
+        self.category = self.verifier.category = category
         cfg = self.config
         previous: dict[str, float] = {}
         rounds = 0
@@ -126,19 +129,6 @@ class SearchPlanner:
         reason += f" ({rounds} prunings)" if rounds >= cfg.max_rounds else f" ({cfg.passes} passes)"
         self._note("give_up", reason)
         return PlanResult("gave_up", reason)
-
-    def _category(self, parsed: Any) -> str:
-        if parsed.ok and parsed.category:
-            attributes = ", ".join(f"{k} {v}" for k, v in sorted(parsed.attributes.items()))
-            self._note(
-                "parse", f"target: {parsed.category}" + (f" ({attributes})" if attributes else "")
-            )
-            return parsed.category
-        labels = {e.label for e in self.sst.entities()}
-        words = [w for w in re.findall(r"[a-z_]+", self.query.lower())]
-        category = next((w for w in words if w in labels), words[-1] if words else "object")
-        self._note("fallback", f"query parsing failed ({parsed.error}); target taken as {category}")
-        return category
 
     def _on_level(self, level: int, best: str) -> Effect | None:
         """Speculative execution: head for the best node of each level as it resolves."""

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Generator, Sequence
+import re
+from collections.abc import Callable, Collection, Generator, Sequence
 from typing import Any
 
 import numpy as np
@@ -200,3 +201,19 @@ def described(sighting: Sighting) -> str:
 
 def xy_text(xy: np.ndarray) -> str:
     return f"({xy[0]:.2f}, {xy[1]:.2f})"
+
+
+def target_category(parsed: Any, query: str, labels: Collection[str] = ()) -> tuple[str, str, str]:
+    """(category, decision kind, decision text) of a parsed query. When parsing failed, the
+    first word of the query that is one of `labels` (what the memory holds), else its last."""
+    if parsed.ok and parsed.category:
+        attributes = ", ".join(f"{k} {v}" for k, v in sorted(parsed.attributes.items()))
+        text = f"target: {parsed.category}" + (f" ({attributes})" if attributes else "")
+        return parsed.category, "parse", text
+    words = re.findall(r"[a-z_]+", query.lower())
+    category = next((w for w in words if w in labels), words[-1] if words else "object")
+    return (
+        category,
+        "fallback",
+        f"query parsing failed ({parsed.error}); target taken as {category}",
+    )
