@@ -30,9 +30,11 @@ from heven.world.robot import SimRobot, sample_free_pose
 from heven.world.scene import Scene, SmallObject, load_scene
 
 
-def named_target(scene: Scene, query: str) -> SmallObject | None:
+def named_target(scene: Scene, query: str, end_xy: np.ndarray | None = None) -> SmallObject | None:
     """The scene's instance the query names: of a target category named in the query, the one
-    whose attribute values share the most words with it (None if no category is named)."""
+    whose attribute values share the most words with it (None if no category is named). When
+    several share as many ("find my keys" in a home with five), the one nearest to `end_xy`
+    (where the search ended) counts: the query named them all alike; else the first by id."""
     words = set(re.findall(r"[a-z]+", query.lower()))
     named = [o for o in scene.objects if o.is_target_category and o.category in words]
 
@@ -40,7 +42,13 @@ def named_target(scene: Scene, query: str) -> SmallObject | None:
         values = " ".join(obj.attributes.values()).lower()
         return len(words & set(re.findall(r"[a-z]+", values)))
 
-    return max(named, key=lambda o: (overlap(o), o.id), default=None)
+    best = max((overlap(o) for o in named), default=None)
+    tied = sorted((o for o in named if overlap(o) == best), key=lambda o: o.id)
+    if not tied:
+        return None
+    if end_xy is None:
+        return tied[0]
+    return min(tied, key=lambda o: float(np.linalg.norm(np.array(o.box.center[:2]) - end_xy)))
 
 
 def search_scene(
@@ -76,7 +84,7 @@ def search_scene(
         robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
         start = robot.pose
         run = run_search(robot, query, chosen, memory, make_vlm(vlm, vlm_config))
-    target = named_target(scene, query)
+    target = named_target(scene, query, run.trajectory[-1][:2])
     metrics = None
     if target is not None:
         others = [o for o in scene.objects if o.category == target.category and o.id != target.id]
