@@ -26,7 +26,7 @@ from heven.core import VLM
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.navigation import NavGrid
 from heven.world.robot import SimRobot
-from heven.world.scene import Scene
+from heven.world.scene import Scene, SmallObject
 
 
 @dataclass(frozen=True)
@@ -115,29 +115,9 @@ def failed_episode(
 ) -> EpisodeRun:
     """The row of an episode that could not run (e.g. its start collides in the simulator):
     scored as an "error" that never left the start."""
-    cfg = config or EpisodeConfig()
-    target, distractors = target_and_distractors(scene, episode)
-    trajectory = np.array([episode.start])
-    result = score_episode(
-        NavGrid.from_scene(scene),
-        target,
-        distractors,
-        trajectory,
-        "error",
-        episode_id=episode.id,
-        shortest_path=episode.shortest_path,
-        config=cfg.metrics,
-    )
-    row = {
-        "episode": episode.id,
-        "scene": scene.id,
-        "method": method.name,
-        **result.to_dict(),
-        "reason": reason,
-        "vlm_calls": 0,
-        "idle_fraction": 0.0,
-    }
-    return EpisodeRun(rounded(row), trajectory)
+    truth = target_and_distractors(scene, episode)
+    run = AgentRun(np.array([episode.start]), "error", reason, SearchTime())
+    return _scored(scene, episode, method, run, config or EpisodeConfig(), truth)
 
 
 def run_episode(
@@ -152,7 +132,7 @@ def run_episode(
     """Run `method` on `episode` in `scene` and score it. `memory` and `vlm` are needed by
     the search methods (the no-memory one needs only `vlm`), not by the oracle."""
     cfg = config or EpisodeConfig()
-    target, distractors = target_and_distractors(scene, episode)
+    truth = target_and_distractors(scene, episode)
     detector = SimulatedDetector(scene, DetectorConfig(seed=detector_seed(seed, episode.id)))
     with SimRobot(scene, start=episode.start_pose, detector=detector) as robot:
         if method.kind == "oracle":
@@ -160,7 +140,7 @@ def run_episode(
                 scene,
                 robot.config.body.radius,
                 robot.pose.xy,
-                np.array(target.box.center[:2]),
+                np.array(truth[0].box.center[:2]),
                 cfg.oracle,
                 cfg.metrics.success_radius,
             )
@@ -171,6 +151,20 @@ def run_episode(
             if vlm is None or (memory is None and method.kind != "no-memory"):
                 raise ValueError(f"method {method.name} needs the scene's memory and a VLM")
             run = run_search(robot, episode.query, method, memory, vlm, cfg)
+    return _scored(scene, episode, method, run, cfg, truth)
+
+
+def _scored(
+    scene: Scene,
+    episode: Episode,
+    method: Method,
+    run: AgentRun,
+    cfg: EpisodeConfig,
+    truth: tuple[SmallObject, list[SmallObject]],
+) -> EpisodeRun:
+    """A run scored against the episode's ground truth (target, distractors): its results
+    row, rounded."""
+    target, distractors = truth
     result = score_episode(
         NavGrid.from_scene(scene),
         target,
