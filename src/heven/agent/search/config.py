@@ -85,10 +85,6 @@ class SearchConfig:
             )
 
     @property
-    def approach_radii(self) -> tuple[float, ...]:
-        return (self.stop_radius, *self.approach_fallbacks)
-
-    @property
     def effective_lam(self) -> float:
         return 0.0 if self.strategy == "score" else self.lam
 
