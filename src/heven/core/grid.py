@@ -178,14 +178,17 @@ class FloorGrid:
 
     # ----------------------------------------------------------------- geodesics
 
-    def success_region(self, xy: np.ndarray, radius: float = 1.0) -> np.ndarray:
-        """Free cells whose centres lie within `radius` metres (horizontally) of the point
-        `xy` (2,), (H, W) bool. May be empty (e.g. a point in the middle of a large bed)."""
+    def distances_to(self, xy: np.ndarray) -> np.ndarray:
+        """(H, W) float: metres from each cell's centre to the point `xy` (2,), straight."""
         rows, cols = np.indices(self.shape)
         centres_x = self.origin[0] + (cols + 0.5) * self.resolution
         centres_y = self.origin[1] + (rows + 0.5) * self.resolution
-        near = np.hypot(centres_x - xy[0], centres_y - xy[1]) <= radius
-        return near & self.free
+        return np.hypot(centres_x - xy[0], centres_y - xy[1])
+
+    def success_region(self, xy: np.ndarray, radius: float = 1.0) -> np.ndarray:
+        """Free cells whose centres lie within `radius` metres (horizontally) of the point
+        `xy` (2,), (H, W) bool. May be empty (e.g. a point in the middle of a large bed)."""
+        return (self.distances_to(xy) <= radius) & self.free
 
     def distance_field(self, goal_mask: np.ndarray) -> np.ndarray:
         """Geodesic distance from every cell to the goal region, (H, W) float, metres.

@@ -141,10 +141,7 @@ def planning_grid(occupancy: OccupancyMap, here: np.ndarray, cfg: ExploreConfig)
         close = np.linalg.norm(nearest - here) <= grid.snap_distance
         if close and patch * occupancy.resolution**2 >= math.pi * cfg.escape_radius**2:
             return grid
-    rows, cols = np.indices(grid.shape)
-    centres_x = occupancy.origin[0] + (cols + 0.5) * occupancy.resolution
-    centres_y = occupancy.origin[1] + (rows + 0.5) * occupancy.resolution
-    near = np.hypot(centres_x - here[0], centres_y - here[1]) <= cfg.escape_radius
+    near = grid.distances_to(here) <= cfg.escape_radius
     escape = near & occupancy.traversable(cfg.escape_clearance)
     return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
 

@@ -73,10 +73,7 @@ def approach_region(
     cell is that close (a point inside furniture), within the nearest free cell's distance plus
     two cells. With `start` (2,), the cells connected to it: where none lies within that
     reach, those within APPROACH_SLACK m beyond it (else none: the point is unreachable)."""
-    rows, cols = np.indices(grid.shape)
-    centres_x = grid.origin[0] + (cols + 0.5) * grid.resolution
-    centres_y = grid.origin[1] + (rows + 0.5) * grid.resolution
-    distance = np.where(grid.free, np.hypot(centres_x - xy[0], centres_y - xy[1]), np.inf)
+    distance = np.where(grid.free, grid.distances_to(xy), np.inf)
     reach = max(radius, float(distance.min()) + 2 * grid.resolution)
     if start is None:
         return distance <= reach
@@ -227,9 +224,7 @@ class ReactiveController:
         self.replans += 1
         cfg, grid = self.config, self._base
         ahead = pose.xy + cfg.obstacle_ahead * np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
-        rows, cols = np.indices(grid.shape)
-        centres = grid.origin + (np.stack([cols, rows], -1) + 0.5) * grid.resolution
-        self._marked |= np.linalg.norm(centres - ahead, axis=-1) <= cfg.obstacle_radius
+        self._marked |= grid.distances_to(ahead) <= cfg.obstacle_radius
         self.grid = FloorGrid(
             grid.free & ~self._marked, grid.origin, grid.resolution, grid.snap_distance
         )
