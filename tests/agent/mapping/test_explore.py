@@ -109,3 +109,28 @@ def test_a_robot_starting_in_a_narrow_niche_escapes_the_inflated_zone():
     escaped = explore(BoxRobot(home, start), ExploreConfig())
     assert stranded.map.explored_fraction(free, np.zeros(2), RES) < 0.9
     assert escaped.map.explored_fraction(free, np.zeros(2), RES) >= 0.95
+
+
+def test_a_door_narrower_than_the_planning_clearance_is_passed_at_the_narrow_one():
+    # TWO_ROOMS without furniture, the door 0.65 m wide: its middle cells lie about 0.3 m from
+    # the jambs' cells, less than the planning radius (0.32 m), more than the narrow one (0.27)
+    home = [
+        *walls_around(0.0, 0.0, 9.0, 3.0),
+        Box((3.95, 0.0, 0.0), (4.05, 1.175, 2.5)),
+        Box((3.95, 1.825, 0.0), (4.05, 3.0, 2.5)),
+    ]
+    start = Pose2D(1.0, 1.5, 0.0)
+    free = true_free(BoxRobot(home, start), 9.0, 3.0)
+    config = ExploreConfig()
+    single = explore(BoxRobot(home, start), replace(config, narrow_radius=config.planning_radius))
+    narrow = explore(BoxRobot(home, start), config)
+    assert single.stop_reason == narrow.stop_reason == "explored"
+    assert single.trajectory[:, 1].max() < 3.95  # it never went through
+    assert single.map.explored_fraction(free, np.zeros(2), RES) < 0.9
+    assert narrow.trajectory[:, 1].max() > 4.05
+    assert narrow.map.explored_fraction(free, np.zeros(2), RES) >= 0.95
+
+
+def test_narrow_radius_above_the_planning_radius_is_an_input_error():
+    with pytest.raises(InputError):
+        ExploreConfig(narrow_radius=0.4)

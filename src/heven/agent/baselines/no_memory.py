@@ -8,9 +8,9 @@ only, and finds the target the way HEVEN's planner does while moving (`search.Ve
 
 1. Parse the query (target category and attributes); if the VLM fails, take its last word.
 2. Turn once in place (`look_headings` headings), mapping and checking every frame.
-3. Pick the frontier the project's explorer would (`find_frontiers`, `select_frontier` on the
-   explorer's planning grid: clearance `planning_radius`, a stranded start may use the cells
-   within `escape_radius` at `escape_clearance`), hand the controller the current map
+3. Pick the frontier the project's explorer would (`mapping.explore.plan_frontier`: clearance
+   `planning_radius`, else `narrow_radius`; a stranded start may use the cells within
+   `escape_radius` at `escape_clearance`), hand the controller the current map
    (`Remap`) and drive to the frontier's goal; every `reselect_every` s of driving the map has
    grown and the frontier is chosen again. On arrival, face the frontier and look. A goal
    reached `max_visits` times, or unreachable, is blacklisted. After an unreachable drive
@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from heven.agent.mapping.explore import ExploreConfig, planning_grid
-from heven.agent.mapping.frontiers import Frontier, find_frontiers, select_frontier
+from heven.agent.mapping.explore import ExploreConfig, plan_frontier, planning_grid
+from heven.agent.mapping.frontiers import Frontier
 from heven.agent.mapping.occupancy import OccupancyMap
 from heven.agent.runtime.commands import Face, GoTo
 from heven.agent.runtime.controller import approach_region
@@ -301,15 +301,7 @@ class NoMemoryPlanner:
         """The frontier to drive to and the grid to drive on, or None (none reachable)."""
         if not self._mapped:
             return None
-        grid = self.planning_grid()
-        if not grid.free.any():
-            return None
-        cfg = self.config.explore
-        frontiers = find_frontiers(
-            self.map.free, self.map.known, grid, self.pose().xy, cfg.frontiers
-        )
-        target = select_frontier(frontiers, self.blacklist, cfg.frontiers)
-        return None if target is None else (target, grid)
+        return plan_frontier(self.map, self.pose().xy, self.blacklist, self.config.explore)
 
     def _record_visit(self, goal: np.ndarray) -> None:
         """An arrival at a goal; banned once `max_visits` arrivals lie near it."""

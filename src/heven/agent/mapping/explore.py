@@ -5,9 +5,10 @@
 1. observe and integrate the depth into an `OccupancyMap`; hand every observation to each
    observer (an object with `integrate(observation)`, e.g. the object map);
 2. look around once (a full turn in place) at the start;
-3. plan on the map's `FloorGrid`: pick the cheapest frontier that is not blacklisted, follow the
-   shortest path to its goal with the `PathFollower`, observing every `observe_every` ticks
-   and re-selecting the frontier every `replan_every` ticks (the map has changed);
+3. plan on the map's `FloorGrid`: pick the cheapest frontier that is not blacklisted (planned at
+   `planning_radius`, else at `narrow_radius`: `plan_frontier`), follow the shortest path to
+   its goal with the `PathFollower`, observing every `observe_every` ticks and re-selecting
+   the frontier every `replan_every` ticks (the map has changed);
 4. on arrival, turn to face the frontier's centroid, and look around if enough unknown area
    lies within sensor range; a goal reached `max_visits` times is blacklisted. When blocked,
    back off (`backoff_ticks` ticks in reverse at `backoff_speed`, until that is blocked too),
@@ -65,8 +66,11 @@ class ExploreConfig:
     """Exploration parameters.
 
     planning_radius: m, clearance kept from occupied cells when planning (the body's 0.25 m
-        plus a margin for path-following error). escape_radius, escape_clearance: m, where and
-        how close to obstacles a stranded robot may plan (see `planning_grid`).
+        plus a margin for path-following error). narrow_radius: m, the clearance planned with
+        when no frontier is reachable at planning_radius (a doorway narrower than twice
+        planning_radius still leads on; the body's radius plus 2 cm). escape_radius,
+        escape_clearance: m, where and how close to obstacles a stranded robot may plan (see
+        `planning_grid`).
     step_budget: benchmark steps.
     observe_every: ticks between observations while moving (1: every tick).
     replan_every: ticks between re-selections of the frontier while following a path.
@@ -87,6 +91,7 @@ class ExploreConfig:
     follower: FollowerConfig = field(default_factory=lambda: CLOSE_QUARTERS)
     rooms: RoomConfig = field(default_factory=RoomConfig)
     planning_radius: float = 0.32
+    narrow_radius: float = 0.27
     escape_radius: float = 0.6
     escape_clearance: float = 0.26
     step_budget: float = 2000.0
@@ -106,6 +111,8 @@ class ExploreConfig:
             raise InputError("explore config: observe_every, replan_every, max_blocked >= 1")
         if self.step_budget <= 0 or self.turn_rate <= 0 or self.planning_radius < 0:
             raise InputError("explore config: step_budget, turn_rate > 0, planning_radius >= 0")
+        if not 0 <= self.narrow_radius <= self.planning_radius:
+            raise InputError("explore config: 0 <= narrow_radius <= planning_radius")
 
 
 @dataclass
@@ -128,12 +135,15 @@ class ExplorationResult:
     stats: dict[str, int]
 
 
-def planning_grid(occupancy: OccupancyMap, here: np.ndarray, cfg: ExploreConfig) -> FloorGrid:
-    """The map's cells traversable at `planning_radius`. A robot at `here` (2,) stranded off
-    them (its nearest such cell beyond the grid's snap distance, or in a patch smaller than
-    the disc of `escape_radius`: it started close to obstacles) may also use the cells within
-    `escape_radius` that are traversable at `escape_clearance`, so that it can leave."""
-    grid = occupancy.to_floor_grid(cfg.planning_radius)
+def planning_grid(
+    occupancy: OccupancyMap, here: np.ndarray, cfg: ExploreConfig, radius: float | None = None
+) -> FloorGrid:
+    """The map's cells traversable at `radius` (default `planning_radius`). A robot at `here`
+    (2,) stranded off them (its nearest such cell beyond the grid's snap distance, or in a
+    patch smaller than the disc of `escape_radius`: it started close to obstacles) may also
+    use the cells within `escape_radius` that are traversable at `escape_clearance`, so that
+    it can leave."""
+    grid = occupancy.to_floor_grid(cfg.planning_radius if radius is None else radius)
     if grid.free.any():
         nearest = grid.nearest_free(here)
         row, col = grid.to_cell(nearest)
@@ -144,6 +154,23 @@ def planning_grid(occupancy: OccupancyMap, here: np.ndarray, cfg: ExploreConfig)
     near = grid.distances_to(here) <= cfg.escape_radius
     escape = near & occupancy.traversable(cfg.escape_clearance)
     return FloorGrid(grid.free | escape, occupancy.origin, occupancy.resolution)
+
+
+def plan_frontier(
+    occupancy: OccupancyMap, here: np.ndarray, blacklist: Sequence[np.ndarray], cfg: ExploreConfig
+) -> tuple[Frontier, FloorGrid] | None:
+    """The frontier to drive to from `here` and the grid to drive on: the cheapest one not
+    blacklisted on the planning grid at `planning_radius`, else at `narrow_radius`; None when
+    no frontier is reachable at either."""
+    for radius in dict.fromkeys((cfg.planning_radius, cfg.narrow_radius)):
+        grid = planning_grid(occupancy, here, cfg, radius)
+        if not grid.free.any():
+            continue
+        frontiers = find_frontiers(occupancy.free, occupancy.known, grid, here, cfg.frontiers)
+        target = select_frontier(frontiers, blacklist, cfg.frontiers)
+        if target is not None:
+            return target, grid
+    return None
 
 
 class _Explorer:
@@ -225,17 +252,8 @@ class _Explorer:
                 self.observe()
         self.observe()
 
-    def planning_grid(self) -> FloorGrid:
-        return planning_grid(self.map, self.robot.pose.xy, self.config)
-
     def plan(self) -> tuple[Frontier, FloorGrid] | None:
-        grid = self.planning_grid()
-        position = self.robot.pose.xy
-        frontiers = find_frontiers(
-            self.map.free, self.map.known, grid, position, self.config.frontiers
-        )
-        target = select_frontier(frontiers, self.blacklist, self.config.frontiers)
-        return None if target is None else (target, grid)
+        return plan_frontier(self.map, self.robot.pose.xy, self.blacklist, self.config)
 
     def go_to(self, frontier: Frontier, grid: FloorGrid) -> str:
         """Follow the path to the frontier's goal: "arrived", "blocked", "unreachable",
