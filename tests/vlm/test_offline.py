@@ -163,6 +163,12 @@ def test_caption_is_short_and_deterministic(vlm):
     assert many.endswith("and 4 more") and len(many.split()) < 30
 
 
+def test_a_room_caption_keeps_its_areas_furniture_apart_from_their_objects(vlm):
+    areas = ["sofa, tv stand with remote control", "desk, dresser with box, lamp and 3 more"]
+    assert vlm.caption(areas).text == "sofa, tv stand, desk, dresser with remote control, box, lamp"
+    assert vlm.caption(["bathtub, toilet, vanity"]).text == "bathtub, toilet, vanity"
+
+
 def test_usage_counts_the_prompt_a_real_model_would_get(vlm):
     result = vlm.score("keys", [Candidate("a", "kitchen"), Candidate("b", "garage")])
     request_tokens = result.usage.input_tokens

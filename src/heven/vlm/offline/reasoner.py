@@ -16,6 +16,7 @@ and the scores are a softmax of the logits over the candidates, where
 
 from __future__ import annotations
 
+import re
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
@@ -29,6 +30,8 @@ from heven.vlm.offline.vocabulary import CLAUSE_WORDS, FILLER, SHADES, normalize
 
 MAX_CAPTION_ENTITIES = 4
 MAX_CAPTION_OBJECTS = 6
+#: How a caption says how many it left out ("... and 2 more").
+_LEFT_OUT = re.compile(r"\s+and \d+ more\b")
 #: A label's cosine similarity to the queried category maps to a category confidence that
 #: rises linearly from 0 at VERIFY_FLOOR to 1 at VERIFY_FULL.
 VERIFY_FLOOR = 0.5
@@ -175,18 +178,19 @@ class OfflineReasoner:
 
     @staticmethod
     def caption(children: Sequence[str]) -> str:
-        """A short deterministic summary: the children's key entities, then their objects."""
+        """A short deterministic summary: the children's key entities, then their objects. A
+        child is a pillar's text ("table: mug, book") or an area's caption ("table, chair with
+        mug, book and 2 more"): its entities come before ":" or " with ", its objects after;
+        a count of the ones left out is no object."""
         entities: list[str] = []
         objects: list[str] = []
         for child in children:
-            head, _, members = child.partition(":")
-            found = phrases(head)
-            if not members and len(found) > 1:
-                found, member_list = found[:1], found[1:]
-            else:
-                member_list = phrases(members)
-            entities += [p for p in found if p not in entities]
-            objects += [p for p in member_list if p not in objects and p not in entities]
+            text = _LEFT_OUT.sub("", child)
+            head, colon, members = text.partition(":")
+            if not colon:
+                head, _, members = text.partition(" with ")
+            entities += [p for p in phrases(head) if p not in entities]
+            objects += [p for p in phrases(members) if p not in objects and p not in entities]
         if not entities:
             return "empty"
         text = ", ".join(entities[:MAX_CAPTION_ENTITIES])
