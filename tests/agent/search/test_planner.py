@@ -109,6 +109,33 @@ def test_a_sighting_confirmed_on_the_move_interrupts_the_drive():
     )
 
 
+def test_an_object_taken_for_the_target_in_one_close_view_is_judged_by_all_its_views():
+    # a remote control on the floor on the way west, labelled "wallet" when it is dead ahead
+    # (as on the move, and in the first close-range view), "remote_control" when it is off
+    # the camera's axis (the other two close-range views)
+    remote = (4.0, 3.0)
+
+    def sees(pose):
+        dx, dy = remote[0] - pose.x, remote[1] - pose.y
+        bearing = (math.atan2(dy, dx) - pose.yaw + math.pi) % (2 * math.pi) - math.pi
+        if math.hypot(dx, dy) > 1.5 or abs(bearing) > math.pi / 4:
+            return []
+        return [Seen("wallet" if abs(bearing) < 0.15 else "remote_control", remote)]
+
+    furniture = [(x - 0.2, y - 0.2, x + 0.2, y + 0.2) for _, (x, y), _, _ in PILLARS.values()]
+    blocked = open_floor(8.0, 6.0, furniture)
+    robot = GridRobot(blocked, START, sees=sees)
+    grid = floor_grid(blocked)
+    vlm = ScriptedVLM(scores=HOME_SCORES)
+    planner = SearchPlanner(
+        home_tree(), vlm, "find my wallet", grid, lambda: robot.pose, robot.clock
+    )
+    record = run_virtual(robot, planner, grid)
+    assert [d.kind for d in planner.decisions].count("sighting") == 1  # taken for a wallet
+    assert ("verify", "remote_control") in vlm.calls  # close up, by its views' majority
+    assert record.end_reason != "stop"
+
+
 def test_two_wallets_side_by_side_are_verified_apart_and_the_right_one_found():
     brown = Seen("wallet", (3.0, 1.35), {"color": "brown"})  # on the desk, pillar:4
     black = Seen("wallet", (3.3, 1.35), {"color": "black"}, score=0.95)  # 0.3 m beside it

@@ -6,9 +6,10 @@ and at close range (paper Sec. 3.3.3).
   a frame; an answer at `confirm_confidence` or more interrupts the drive.
 - Close range (`close_check`): drive near enough to the candidate (as near as the camera still
   sees it at its height; if it is not seen from there, to that distance on the line it was
-  first seen along), look at it from a few headings, verify the merged views of each object
-  seen there (two may lie side by side); one at `close_confidence` or more: drive inside the
-  stop radius, and the caller calls STOP.
+  first seen along), look at it from a few headings, and verify each object seen there (two
+  may lie side by side) that one view labels the target's category, by the merge of all its
+  views, whatever they label it (majority label and attributes); one at `close_confidence`
+  or more: drive inside the stop radius, and the caller calls STOP.
 
 The `Verifier` holds the candidates checked on the move and those rejected at close range,
 and the camera of the latest frame it was shown (`see`), from which it knows how far to stand
@@ -104,12 +105,12 @@ class Verifier:
         look = max(cfg.stop_radius, self.view_distance(sighting.z, 0.0))
         radii = (look, *(r for r in cfg.approach_fallbacks if r > look))
         views, here = yield from self._close_views(sighting, [(sighting.xy, r) for r in radii])
-        if not views:  # occluded from there: come closer along the line it was seen on
+        if not self._of_category(views):  # occluded: come closer along the line it was seen on
             away = sighting.seen_from - sighting.xy
             point = sighting.xy + look * away / max(float(np.linalg.norm(away)), 1e-9)
             standpoint = [(point, cfg.standpoint_radius)]
             views, here = yield from self._close_views(sighting, standpoint)
-        if not views:
+        if not self._of_category(views):
             self.rejected.append(sighting.xy)
             self.note(
                 "verify",
@@ -117,7 +118,7 @@ class Verifier:
                 f"(last from {float(np.linalg.norm(here - sighting.xy)):.1f} m)",
             )
             return False
-        for one_object in group(views, cfg.instance_radius):
+        for one_object in filter(self._of_category, group(views, cfg.instance_radius)):
             merged = merge(one_object)
             answer = yield Ask(lambda m=merged: self.vlm.verify(self.query, m.view()), "verify")
             if self.positive(answer, cfg.close_confidence):
@@ -144,7 +145,9 @@ class Verifier:
         self, sighting: Sighting, standpoints: list[tuple[np.ndarray, float]]
     ) -> Generator[Effect, Any, tuple[list[Sighting], np.ndarray]]:
         """Drive within radius of the first reachable of the (point, radius) standpoints, look
-        at the candidate at each close angle; its views there, and where from."""
+        at the candidate at each close angle; the views there of whatever lies within
+        `match_radius` of it (whatever its label: an object labelled the target's category in
+        one view and something else in the others is that other thing), and where from."""
         cfg = self.config
         for point, radius in standpoints:
             yield Send(GoTo(point, radius, "candidate", cfg.stop_tolerance))
@@ -157,10 +160,14 @@ class Verifier:
             observation = yield Look()
             views += [
                 view
-                for view in self.candidates(observation)
+                for view in sightings(observation, None, cfg.min_detection_score)
                 if np.linalg.norm(view.xy - sighting.xy) <= cfg.match_radius
             ]
         return views, here
+
+    def _of_category(self, views: list[Sighting]) -> bool:
+        """Whether any of the views is labelled the target's category."""
+        return any(view.label == self.category for view in views)
 
     # ------------------------------------------------------------------ helpers
 
