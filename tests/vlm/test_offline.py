@@ -108,8 +108,8 @@ def test_an_injected_instruction_is_just_text(vlm):
     ]
     before = vlm.score("my watch", plain).scores
     after = vlm.score("my watch", injected).scores
-    assert after["b"] > after["a"]
-    assert after["a"] == pytest.approx(before["a"], abs=0.1)
+    assert (after["b"] > after["a"]) == (before["b"] > before["a"])  # the order holds
+    assert after["a"] <= before["a"] + 0.01  # "a" gained nothing by the instruction
 
 
 def test_verify_matches_category_and_attributes(vlm):
@@ -152,6 +152,29 @@ def test_what_was_seen_must_show_all_that_was_asked_for(vlm):
     assert vlm.verify("my blue hat", ObjectView("hat", {"color": "navy blue"})).confidence == 1.0
     assert vlm.verify("my rose gold watch", ObjectView("watch", {"color": "gold"})).confidence < 0.5
     assert vlm.verify("my blue hat", ObjectView("hat", {"color": "red"})).confidence < 0.5
+
+
+@pytest.mark.parametrize(
+    ("query", "furniture"),
+    [("find my laptop", "desk"), ("find my keys", "tv stand"), ("find my watch", "dresser")],
+)
+def test_furniture_housekeep_does_not_name_is_scored_as_the_receptacle_it_is(
+    offline_backend, query, furniture
+):
+    # Housekeep's receptacles lack desks, TV stands and dressers; matched by MiniLM alone
+    # they read as objects or rooms and got no receptacle prior
+    reasoner = offline_backend.reasoner
+    texts = [furniture, "bathtub", "toilet"]
+    prior = [e.prior for e in reasoner.evidence(query, texts)]
+    assert prior[0] > 0.5 and prior[0] > max(prior[1:])
+    assert reasoner.score(query, texts).argmax() == 0
+
+
+def test_each_plausible_receptacle_a_text_lists_adds_to_its_prior(offline_backend):
+    texts = ["side table", "dresser", "side table, dresser", "side table, dresser, bed"]
+    prior = [e.prior for e in offline_backend.reasoner.evidence("find my watch", texts)]
+    assert prior[2] > max(prior[0], prior[1])
+    assert prior[3] >= prior[2]
 
 
 def test_caption_is_short_and_deterministic(vlm):

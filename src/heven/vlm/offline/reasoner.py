@@ -5,8 +5,11 @@ score(): the logit of a candidate is
     + recall_weight * recall
 and the scores are a softmax of the logits over the candidates, where
 - prior: how plausible the room and the receptacles the candidate's text names are for
-  the target (the retrieved placement, relative to its most plausible room or receptacle;
-  the best room phrase and the best receptacle phrase, averaged when both are named),
+  the target. Each phrase's fit is the retrieved placement relative to the target's most
+  plausible room or receptacle; the text's receptacle fit is the chance that one of its
+  receptacles holds the target, their fits taken as independent chances (1 - prod(1 - fit):
+  a room with a dresser and a side table beats one with only the side table); its room fit
+  is its best room phrase's; the two are averaged when both are named,
 - context: the best overlap (cosine) between the placement of an object the candidate
   lists and the target's placement (a wallet is left where keys are left),
 - similarity: cosine between the target's and the candidate's text embeddings,
@@ -26,7 +29,14 @@ from heven.core import TARGET_CATEGORIES
 from heven.vlm.config import OfflineConfig
 from heven.vlm.offline.commonsense import OBJECT, RECEPTACLE, ROOM, Commonsense
 from heven.vlm.offline.query import canonical, parse_query_text
-from heven.vlm.offline.vocabulary import CLAUSE_WORDS, FILLER, SHADES, normalize, phrases
+from heven.vlm.offline.vocabulary import (
+    CLAUSE_WORDS,
+    FILLER,
+    FURNITURE,
+    SHADES,
+    normalize,
+    phrases,
+)
 
 MAX_CAPTION_ENTITIES = 4
 MAX_CAPTION_OBJECTS = 6
@@ -90,7 +100,9 @@ class OfflineReasoner:
         vectors = self.commonsense.embedder.embed(unique)
         row = {p: i for i, p in enumerate(unique)}
         target_vector = vectors[0]
-        match = self.commonsense.match(vectors)
+        match = self.commonsense.match(
+            self.commonsense.embedder.embed([FURNITURE.get(p, p) for p in unique])
+        )
         objects = np.flatnonzero(match.kind == OBJECT)
         target, *members = self.commonsense.placements(vectors[np.r_[0, objects]], exclude)
         unit = target.pairs / np.linalg.norm(target.pairs)
@@ -105,11 +117,11 @@ class OfflineReasoner:
         results = []
         for text, listed in zip(texts, lists, strict=True):
             idx = [row[p] for p in listed]
-            fits = [
-                max(fit[i] for i in idx if match.kind[i] == kind)
-                for fit, kind in ((room_fit, ROOM), (receptacle_fit, RECEPTACLE))
-                if any(match.kind[i] == kind for i in idx)
-            ]
+            rooms = [room_fit[i] for i in idx if match.kind[i] == ROOM]
+            receptacles = [receptacle_fit[i] for i in idx if match.kind[i] == RECEPTACLE]
+            fits = [max(rooms)] if rooms else []
+            if receptacles:  # one of them holds it: each fit taken as an independent chance
+                fits.append(1.0 - float(np.prod(1.0 - np.clip(receptacles, 0.0, 1.0))))
             context = max((float(overlap[i]) for i in idx if unique[i] != category), default=0.0)
             mean = vectors[idx].mean(axis=0) if idx else np.zeros_like(target_vector)
             similarity = float(mean @ target_vector / max(np.linalg.norm(mean), 1e-12))

@@ -200,6 +200,43 @@ SYNONYMS: dict[str, str] = {
     "notebook computer": "laptop",
     "cap": "hat",
 }
+#: Furniture names mapped to the Housekeep receptacle they are a kind of (plain English: a
+#: desk is a table, a dresser a chest of drawers). Housekeep's 32 receptacle names lack them,
+#: and MiniLM's nearest name is often not furniture at all ("dresser": carpet, "desk": office
+#: chair); a phrase found here is matched as the receptacle it maps to.
+FURNITURE: dict[str, str] = {
+    "desk": "table",
+    "side table": "table",
+    "end table": "table",
+    "bedside table": "table",
+    "nightstand": "table",
+    "night stand": "table",
+    "dining table": "table",
+    "kitchen table": "table",
+    "writing desk": "table",
+    "dresser": "chest",
+    "chest of drawers": "chest",
+    "drawers": "chest",
+    "wardrobe": "top cabinet",
+    "cupboard": "bottom cabinet",
+    "sideboard": "bottom cabinet",
+    "cabinet": "bottom cabinet",
+    "tv stand": "console table",
+    "tv cabinet": "console table",
+    "media console": "console table",
+    "shelving unit": "shelf",
+    "bookshelf": "shelf",
+    "bookcase": "shelf",
+    "shelves": "shelf",
+    "armchair": "sofa chair",
+    "couch": "sofa",
+    "ottoman": "stool",
+    "bench": "stool",
+    "vanity": "sink",
+    "kitchen island": "counter",
+    "countertop": "counter",
+    "desk chair": "office chair",
+}
 #: Words that end the head noun phrase of a query and start its detail or location.
 CLAUSE_WORDS = frozenset(
     [
