@@ -57,3 +57,38 @@ def test_the_approach_to_a_point_by_a_pocket_is_the_floor_the_robot_can_reach():
     # floor more than APPROACH_SLACK beyond the nearest does not stand in for it
     far = approach_region(grid, np.array([3.0, 3.6]), 0.3, start)
     assert not far.any()
+
+
+def test_a_blocked_motion_is_followed_by_a_reverse_then_a_plan_from_where_it_ends():
+    queue = CommandQueue()
+    controller = ReactiveController(floor_grid(open_floor(6.0, 4.0)), queue)
+    cfg = controller.config
+    queue.put(GoTo(np.array([5.5, 2.0]), 0.3), 0.0)
+    pose = Pose2D(3.0, 2.0, 0.0)
+    controller.tick(pose)
+    controller.report(MotionResult(pose, 0.0, True, 0.0, 0.0))
+    reverse = []
+    for _ in range(cfg.backoff_ticks + 2):
+        command = controller.tick(pose)
+        if command.linear >= 0:
+            break
+        reverse.append(command.linear)
+        pose = Pose2D(pose.x + command.linear / cfg.rate, pose.y, pose.yaw)  # backs west
+        controller.report(MotionResult(pose, 0.0, False, 0.0, 0.0))
+    assert reverse == [-cfg.backoff_speed] * (cfg.backoff_ticks - 1)
+    assert controller.status is ControlStatus.MOVING
+    assert np.allclose(controller.follower.path[0], [pose.x, pose.y], atol=0.05)  # re-planned
+
+
+def test_a_robot_wedged_both_ways_stops_reversing_at_once():
+    queue = CommandQueue()
+    controller = ReactiveController(floor_grid(open_floor(6.0, 4.0)), queue)
+    queue.put(GoTo(np.array([5.5, 2.0]), 0.3), 0.0)
+    pose = Pose2D(3.0, 2.0, 0.0)
+    controller.tick(pose)
+    controller.report(MotionResult(pose, 0.0, True, 0.0, 0.0))
+    assert controller.tick(pose).linear < 0  # the reverse starts
+    controller.report(MotionResult(pose, 0.0, True, 0.0, 0.0))  # and is blocked too
+    assert controller.tick(pose).linear == 0.0  # no more reverse: it re-plans
+    assert controller.tick(pose).linear >= 0.0  # and follows the new path
+    assert controller.status is ControlStatus.MOVING

@@ -11,8 +11,10 @@ At every tick (>= 20 Hz) it takes the newest command from the `CommandQueue`:
 - `Halt`: stand still.
 
 When a motion is blocked, the cells just ahead of the robot are marked as obstacles on a copy
-of the map and the path is re-planned from where the robot stands; after `max_replans`
-re-plans for one target, or when no path exists, the target is UNREACHABLE.
+of the map, the robot reverses for `backoff_ticks` ticks (as the explorer does; less if the
+reverse is blocked too: it may be wedged against furniture its map lacks) and the path is
+re-planned from where it then stands; after `max_replans` re-plans for one target, or when no
+path exists, the target is UNREACHABLE.
 
 `set_grid` replaces the map (a planner that maps as it goes): the marked obstacles are carried
 over by position and a drive under way is re-planned on the new map at the next tick.
@@ -40,13 +42,16 @@ log = logging.getLogger(__name__)
 class ControllerConfig:
     """rate: Hz, control ticks per second. max_replans: re-plans after blocked motions per
     target. obstacle_radius: m, disc marked as obstacle `obstacle_ahead` m ahead of the robot's
-    centre after a blocked motion. face_tolerance: rad, heading error at which a Face is done.
+    centre after a blocked motion. backoff_ticks, backoff_speed (m/s): the reverse after a
+    blocked motion. face_tolerance: rad, heading error at which a Face is done.
     """
 
     rate: float = 20.0
     max_replans: int = 20
     obstacle_radius: float = 0.25
     obstacle_ahead: float = 0.2
+    backoff_ticks: int = 8
+    backoff_speed: float = 0.2
     face_tolerance: float = math.radians(8.0)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
@@ -55,6 +60,8 @@ class ControllerConfig:
             raise InputError(f"the controller must run at >= 20 Hz (got {self.rate})")
         if self.max_replans < 0 or self.obstacle_radius <= 0 or self.face_tolerance <= 0:
             raise InputError(f"controller: bad replan or obstacle settings: {self}")
+        if self.backoff_ticks < 0 or self.backoff_speed <= 0:
+            raise InputError(f"controller: backoff_ticks >= 0 and backoff_speed > 0: {self}")
 
     @property
     def tick(self) -> float:
@@ -112,6 +119,7 @@ class ReactiveController:
         self.plans = 0  # over the episode
         self.blocked_ticks = 0
         self._regrid = False  # a new map since the last plan
+        self._backing = 0  # ticks of reverse left after a blocked motion
 
     @property
     def done(self) -> bool:
@@ -131,11 +139,17 @@ class ReactiveController:
         if self.status is ControlStatus.FACING:
             return self._face(pose)
         if self.status is not ControlStatus.MOVING:
+            self._backing = 0
             return STOP_COMMAND
+        if self._backing:
+            return self._back_off(pose)
         if self.follower.status is FollowStatus.BLOCKED:
             self._avoid(pose)
             if self.status is not ControlStatus.MOVING:
                 return STOP_COMMAND
+            if self.config.backoff_ticks:
+                self._backing = self.config.backoff_ticks
+                return self._back_off(pose)
         velocity = self.follower.command(pose)
         if self.follower.arrived:
             self.status = ControlStatus.ARRIVED
@@ -166,8 +180,20 @@ class ReactiveController:
     def report(self, result: MotionResult) -> None:
         if result.blocked:
             self.blocked_ticks += 1
+        if self._backing:
+            if result.blocked:  # wedged: reverse no more
+                self._backing = 1
+            return
         if self.status is ControlStatus.MOVING:
             self.follower.report(result)
+
+    def _back_off(self, pose: Pose2D) -> VelocityCommand:
+        """One tick of the reverse after a blocked motion; at its end, re-plan from here."""
+        self._backing -= 1
+        if not self._backing:
+            self._plan(pose)
+            return STOP_COMMAND
+        return VelocityCommand(-self.config.backoff_speed, 0.0)
 
     def _accept(self, command: GoTo | Face | Halt, pose: Pose2D) -> None:
         if isinstance(command, GoTo):
@@ -180,9 +206,9 @@ class ReactiveController:
             self.current, self.replans = command, 0
             self._plan(pose)
         elif isinstance(command, Face):
-            self.current, self.status = command, ControlStatus.FACING
+            self.current, self.status, self._backing = command, ControlStatus.FACING, 0
         else:
-            self.current, self.status = command, ControlStatus.IDLE
+            self.current, self.status, self._backing = command, ControlStatus.IDLE, 0
 
     def _plan(self, pose: Pose2D) -> None:
         """Plan to the current GoTo; when the obstacles marked after blocked motions cut the
