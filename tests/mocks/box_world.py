@@ -24,6 +24,8 @@ from heven.core import (
     wrap_angle,
 )
 
+from .robot_base import HeldPose
+
 
 @dataclass(frozen=True)
 class Box:
@@ -76,7 +78,7 @@ def camera_pose(pose: Pose2D, height: float, forward: float, tilt: float) -> np.
 
 
 @dataclass
-class BoxRobot:
+class BoxRobot(HeldPose):
     """A disc robot that moves as an exact unicycle, one `tick` per command, and stops
     (reporting `blocked`) instead of entering a box whose bottom is below its `top`."""
 
@@ -101,18 +103,8 @@ class BoxRobot:
         self.observations = 0
 
     @property
-    def pose(self) -> Pose2D:
-        return self._pose
-
-    @property
     def clock(self) -> VirtualClock:
         return self._clock
-
-    def connect(self) -> None:
-        pass
-
-    def disconnect(self) -> None:
-        pass
 
     def collides(self, x: float, y: float) -> bool:
         for box in self.boxes:

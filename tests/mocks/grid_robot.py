@@ -23,6 +23,8 @@ from heven.core import (
 )
 from heven.core.grid import FloorGrid
 
+from .robot_base import HeldPose
+
 RESOLUTION = 0.05
 # A "camera" 1 m under the robot looking straight up at the floor plan: pixel (row, col) at
 # depth 1 m back-projects to the world point (col, row) * RESOLUTION, so that a detection's
@@ -70,7 +72,7 @@ def floor_grid(blocked: np.ndarray, robot_radius: float = 0.2) -> FloorGrid:
 
 
 @dataclass
-class GridRobot:
+class GridRobot(HeldPose):
     """A unicycle whose centre may not enter cells within `radius` of a blocked cell.
 
     `sees(pose)` gives the objects (`Seen`) detected in an observation at a pose (none by
@@ -90,18 +92,8 @@ class GridRobot:
         self.commands: list[VelocityCommand] = []
 
     @property
-    def pose(self) -> Pose2D:
-        return self._pose
-
-    @property
     def clock(self) -> Clock:
         return self.time_source
-
-    def connect(self) -> None:
-        pass
-
-    def disconnect(self) -> None:
-        pass
 
     def _free_at(self, x: float, y: float) -> bool:
         row, col = int(y / RESOLUTION), int(x / RESOLUTION)
