@@ -13,6 +13,7 @@ from heven.agent.perception.backproject import (
     estimate_box,
     fit_box,
     footprint_yaw,
+    thinned,
 )
 from heven.agent.perception.boxes import box_iou, intersection_volume, overlap_ratio
 from heven.core import Box3D, CameraIntrinsics, InputError
@@ -124,3 +125,13 @@ def test_box_overlap_hand_computed():
 def test_bad_box_config_raises_input_error():
     with pytest.raises(InputError):
         BoxEstimateConfig(lower_percentile=60, upper_percentile=40)
+
+
+def test_a_large_mask_is_thinned_evenly_and_a_small_one_kept():
+    mask = np.zeros((40, 50), dtype=bool)
+    mask[5:25, 10:40] = True  # 600 pixels
+    kept = thinned(mask, 100)  # every 6th in scan order
+    assert kept.sum() == 100 and not (kept & ~mask).any()
+    rows, cols = np.nonzero(mask)
+    assert np.array_equal(np.argwhere(kept), np.column_stack([rows[::6], cols[::6]]))
+    assert thinned(mask, 600) is mask

@@ -85,6 +85,19 @@ def backproject(
     return camera @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
 
 
+def thinned(mask: np.ndarray, max_pixels: int) -> np.ndarray:
+    """`mask` (H, W) bool keeping at most `max_pixels` of its pixels, taken evenly in scan
+    order (the mask itself when it is that small): a box needs no more, and clustering costs
+    grow with the points."""
+    rows, cols = np.nonzero(mask)
+    stride = math.ceil(len(rows) / max_pixels)
+    if stride <= 1:
+        return mask
+    kept = np.zeros_like(mask, dtype=bool)
+    kept[rows[::stride], cols[::stride]] = True
+    return kept
+
+
 def largest_clusters(points: np.ndarray, config: BoxEstimateConfig) -> np.ndarray:
     """The points (M, 3) of the eps-connected clusters of `points` (N, 3) that hold at least
     `min_cluster_fraction` of the points of the largest one."""

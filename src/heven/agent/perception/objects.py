@@ -48,6 +48,7 @@ from heven.agent.perception.backproject import (
     backproject,
     fit_box,
     largest_clusters,
+    thinned,
 )
 from heven.agent.perception.boxes import box_iou, grown, overlap_ratio
 from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
@@ -311,11 +312,7 @@ class ObjectMap:
         if not mask.any():
             self.stats.empty_masks += 1
             return None
-        rows, cols = np.nonzero(mask)
-        stride = math.ceil(len(rows) / self.config.max_points_per_detection)
-        if stride > 1:
-            mask = np.zeros_like(mask, dtype=bool)
-            mask[rows[::stride], cols[::stride]] = True
+        mask = thinned(mask, self.config.max_points_per_detection)
         points = backproject(mask, frame.depth, frame.intrinsics, frame.world_from_camera)
         if len(points) == 0:
             self.stats.no_depth += 1

@@ -47,7 +47,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from heven.agent.perception.backproject import BoxEstimateConfig, backproject, estimate_box
+from heven.agent.perception.backproject import (
+    BoxEstimateConfig,
+    backproject,
+    estimate_box,
+    thinned,
+)
 from heven.agent.perception.embedding import DescriptionEmbedder, DetectionEmbedder
 from heven.agent.sst.build import SSTBuilder, id_order, make_object, make_pillar
 from heven.agent.sst.model import SST, Entity, SSTNode
@@ -69,6 +74,8 @@ class UpdateConfig:
     view counts as whole, and the displacement below which it did not move.
     displacement_threshold / count_fraction: the local reconstruction triggers.
     recaption: re-caption the areas (and rooms) whose pillars changed.
+    max_points_per_detection: larger masks are thinned evenly to this many pixels before their
+    box is fitted (as the object map does).
     """
 
     decay: float = 0.6
@@ -85,13 +92,16 @@ class UpdateConfig:
     displacement_threshold: float = 0.5
     count_fraction: float = 0.25
     recaption: bool = True
+    max_points_per_detection: int = 800
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
 
     def __post_init__(self) -> None:
         if not (0.0 < self.decay < 1.0 and 0.0 <= self.gain <= 1.0):
             raise InputError(f"update config: decay in (0, 1), gain in [0, 1]: {self}")
-        if self.confirm_views < 1 or min(self.max_range, self.match_radius) <= 0:
-            raise InputError(f"update config: confirm_views >= 1, ranges > 0: {self}")
+        if min(self.confirm_views, self.max_points_per_detection) < 1:
+            raise InputError(f"update config: confirm_views, max_points_per_detection >= 1: {self}")
+        if min(self.max_range, self.match_radius) <= 0:
+            raise InputError(f"update config: ranges > 0: {self}")
 
 
 @dataclass(frozen=True)
@@ -194,7 +204,7 @@ class SSTUpdater:
             if np.asarray(detection.mask).shape != frame.depth.shape:
                 continue
             points = backproject(
-                np.asarray(detection.mask, bool),
+                thinned(np.asarray(detection.mask, bool), self.config.max_points_per_detection),
                 frame.depth,
                 frame.intrinsics,
                 frame.world_from_camera,
