@@ -227,12 +227,7 @@ class NoMemoryPlanner:
         observation = yield Look()
         self._integrate(observation)
         verifier = self.verifier
-        for sighting in verifier.candidates(observation):
-            if verifier.near(sighting.xy, verifier.checked) or verifier.near(
-                sighting.xy, verifier.rejected
-            ):
-                continue
-            verifier.checked.append(sighting.xy)
+        for sighting in verifier.unchecked(observation):
             answer = yield verifier.ask(sighting)
             plausible = verifier.positive(answer, self.search.confirm_confidence)
             if plausible and (yield from self._check(sighting)):

@@ -21,7 +21,7 @@ from __future__ import annotations
 import logging
 import math
 import re
-from collections.abc import Callable, Collection, Generator, Sequence
+from collections.abc import Callable, Collection, Generator, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -74,16 +74,21 @@ class Verifier:
 
     # ------------------------------------------------------------------ on the move
 
-    def watch(self, observation: Observation) -> Sequence[Ask]:
-        """The check of a frame taken while moving: its best candidate not checked or
-        rejected yet (tagged with it), or none."""
-        self.see(observation)
+    def unchecked(self, observation: Observation) -> Iterator[Sighting]:
+        """The observation's candidates not checked or rejected yet, best first; each counts
+        as checked once it is yielded."""
         for sighting in self.candidates(observation):
             if self.near(sighting.xy, self.checked) or self.near(sighting.xy, self.rejected):
                 continue
             self.checked.append(sighting.xy)
-            return [self.ask(sighting, sighting)]
-        return ()
+            yield sighting
+
+    def watch(self, observation: Observation) -> Sequence[Ask]:
+        """The check of a frame taken while moving: its best candidate not checked or
+        rejected yet (tagged with it), or none."""
+        self.see(observation)
+        sighting = next(self.unchecked(observation), None)
+        return () if sighting is None else [self.ask(sighting, sighting)]
 
     def interrupts(self, ask: Ask, answer: Any) -> bool:
         return self.positive(answer, self.config.confirm_confidence)
@@ -120,7 +125,7 @@ class Verifier:
             return False
         for one_object in filter(self._of_category, group(views, cfg.instance_radius)):
             merged = merge(one_object)
-            answer = yield Ask(lambda m=merged: self.vlm.verify(self.query, m.view()), "verify")
+            answer = yield self.ask(merged)
             if self.positive(answer, cfg.close_confidence):
                 break
             self.rejected.append(merged.xy)
