@@ -170,11 +170,7 @@ class ReactiveController:
             inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
             marked[cells[inside, 0], cells[inside, 1]] = True
         self._base, self._marked = grid, marked
-        self.grid = grid
-        if marked.any():
-            self.grid = FloorGrid(
-                grid.free & ~marked, grid.origin, grid.resolution, grid.snap_distance
-            )
+        self._apply_marks()
         self._regrid = True
 
     def report(self, result: MotionResult) -> None:
@@ -223,7 +219,7 @@ class ReactiveController:
                 return
             log.info("no path to %s past the marked obstacles: forgetting them", self.current)
             self._marked[:] = False
-            self.grid = self._base
+            self._apply_marks()
             self._plan(pose)
             return
         self.plans += 1
@@ -248,13 +244,20 @@ class ReactiveController:
             self.status = ControlStatus.UNREACHABLE
             return
         self.replans += 1
-        cfg, grid = self.config, self._base
+        cfg = self.config
         ahead = pose.xy + cfg.obstacle_ahead * np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
-        self._marked |= grid.distances_to(ahead) <= cfg.obstacle_radius
-        self.grid = FloorGrid(
-            grid.free & ~self._marked, grid.origin, grid.resolution, grid.snap_distance
-        )
+        self._marked |= self._base.distances_to(ahead) <= cfg.obstacle_radius
+        self._apply_marks()
         self._plan(pose)
+
+    def _apply_marks(self) -> None:
+        """Plan on the map less the cells marked after blocked motions."""
+        base = self._base
+        self.grid = base
+        if self._marked.any():
+            self.grid = FloorGrid(
+                base.free & ~self._marked, base.origin, base.resolution, base.snap_distance
+            )
 
     def _face(self, pose: Pose2D) -> VelocityCommand:
         assert isinstance(self.current, Face)
