@@ -1,10 +1,10 @@
 """Update cost: a local SST update vs a full rebuild, on the same single moved object.
 
 For each home (scene i of the multi-room suite from `--seed`): explore its memory-construction
-view as `heven.bench.explore_run.explore_scene` does (same robot, detector and seed
-seed * 1000 + i), the object map timing its own perception (`ObjectMap.integrate` of every
-exploration frame: boxes from depth, description features, association; the text embedding
-model loaded before, its per-text cache empty), and build the SST (offline VLM). Then one
+view with `heven.bench.explore_run.explore_scene` (seed seed * 1000 + i), the object map
+timing its own perception (`ObjectMap.integrate` of every exploration frame: boxes from
+depth, description features, association; the text embedding model loaded before, its
+per-text cache empty), and build the SST (offline VLM). Then one
 small object that the SST holds is moved (seeded) onto the top of another piece of furniture
 that is a pillar's key entity, and the simulated robot, placed 1.0-1.6 m from that furniture
 facing it, makes `--frames` observations of the changed scene. The same observations feed:
@@ -45,20 +45,21 @@ from pathlib import Path
 
 import numpy as np
 
-from heven.agent.mapping.explore import ExploreConfig, explore
+from heven.agent.mapping.explore import ExploreConfig
 from heven.agent.perception.embedding import DescriptionEmbedder
 from heven.agent.perception.objects import ObjectMap
 from heven.agent.sst.build import SSTBuilder, SSTConfig, entities_of
 from heven.agent.sst.update import SSTUpdater
+from heven.bench.explore_run import explore_scene
 from heven.bench.sst_eval import match_entities
-from heven.core import InputError, Pose2D
+from heven.core import InputError, Pose2D, Usage
 from heven.core.io import write_json_atomic
 from heven.vlm import make_vlm
 from heven.vlm.offline.embedder import MiniLMEmbedder
 from heven.world.detector import DetectorConfig, SimulatedDetector
 from heven.world.generation import generate_scene
 from heven.world.navigation import NavGrid
-from heven.world.robot import SimRobot, sample_free_pose
+from heven.world.robot import SimRobot
 from heven.world.scene import Scene
 
 
@@ -83,17 +84,6 @@ def fresh_embedder() -> DescriptionEmbedder:
     model = MiniLMEmbedder()
     model.embed(["warm-up"])
     return DescriptionEmbedder(model)
-
-
-def explore_timed(scene: Scene, seed: int, config: ExploreConfig, embedder: DescriptionEmbedder):
-    """`explore_run.explore_scene` with the object map's perception timed."""
-    view = scene.memory_construction_view()
-    robot = SimRobot(view, detector=SimulatedDetector(view, DetectorConfig(seed=seed)))
-    robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
-    object_map = TimedObjectMap(embedder)
-    with robot:
-        result = explore(robot, config, observers=[object_map])
-    return result, object_map
 
 
 def _choose_move(scene: Scene, sst, rng: np.random.Generator):
@@ -151,7 +141,11 @@ def _place_facing(robot: SimRobot, scene: Scene, furniture_id: str) -> None:
     raise InputError(f"no free viewpoint near {furniture_id}")
 
 
-def _usage_delta(after, before) -> tuple[float, int]:
+NO_USAGE = Usage()
+
+
+def _usage_delta(after: Usage, before: Usage = NO_USAGE) -> tuple[float, int]:
+    """(latency s, tokens) spent between two usage totals."""
     return after.latency_s - before.latency_s, (
         after.input_tokens + after.output_tokens - before.input_tokens - before.output_tokens
     )
@@ -162,7 +156,8 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     home_seed = seed * 1000 + index
     explore_config = ExploreConfig()
     embedder = fresh_embedder()
-    result, object_map = explore_timed(scene, home_seed, explore_config, embedder)
+    object_map = TimedObjectMap(embedder)
+    result, _ = explore_scene(scene, home_seed, explore_config, object_map)
     exploration_perception_s, exploration_frames = object_map.perception_seconds, object_map.frames
     grid = result.map.to_floor_grid(explore_config.planning_radius)
     builder = SSTBuilder(grid, result.rooms, vlm, SSTConfig())
@@ -198,14 +193,12 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     started = time.perf_counter()
     rebuilt = full_builder.build(entities_of(object_map))
     full_s = time.perf_counter() - started
-    full_latency, full_tokens = (
-        rebuilt.usage.latency_s,
-        (rebuilt.usage.input_tokens + rebuilt.usage.output_tokens),
-    )
+    full_latency, full_tokens = _usage_delta(rebuilt.usage)
 
     # reference 2: the memory-level rebuild: perception of every frame, then the same build
     memory_s = exploration_perception_s + new_frames_perception_s + full_s
 
+    stats = rebuilt.stats()
     matched = match_entities(changed, updater.sst.entities())
     moved_to = [
         matched.get(p.key.id).id if p.key.id in matched else None
@@ -233,9 +226,7 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
         "exploration_perception_seconds": round(exploration_perception_s, 3),
         "memory_rebuild_seconds": round(memory_s, 3),
         "ratio_compute": round(full_s / local_s, 1),
-        "pillars": rebuilt.stats()["pillars"],
-        "areas": rebuilt.stats()["areas"],
-        "rooms": rebuilt.stats()["rooms"],
+        **{key: stats[key] for key in ("pillars", "areas", "rooms")},
     }
 
 

@@ -34,15 +34,18 @@ EXPLORATION_VERSION = 1
 
 
 def explore_scene(
-    scene: Scene, seed: int, config: ExploreConfig | None = None
+    scene: Scene,
+    seed: int,
+    config: ExploreConfig | None = None,
+    object_map: ObjectMap | None = None,
 ) -> tuple[ExplorationResult, ObjectMap]:
-    """Explore the scene's memory-construction view with perception on; deterministic in
-    `seed` (start pose and detector noise)."""
+    """Explore the scene's memory-construction view with perception on into `object_map`
+    (default: a new one); deterministic in `seed` (start pose and detector noise)."""
     view = scene.memory_construction_view()
     detector = SimulatedDetector(view, DetectorConfig(seed=seed))
     robot = SimRobot(view, detector=detector)
     robot.teleport(sample_free_pose(robot, np.random.default_rng(seed)))
-    object_map = ObjectMap()
+    object_map = ObjectMap() if object_map is None else object_map
     with robot:
         result = explore(robot, config or ExploreConfig(), observers=[object_map])
     return result, object_map
