@@ -90,9 +90,7 @@ def run_task(job: BenchJob, episode: Episode, method: Method) -> dict:
         if method.kind == "oracle":
             return run_episode(scene, episode, method, None, None, job.seed).row
         vlm = make_vlm(job.vlm, job.vlm_config)
-        if method.kind == "no-memory":
-            return run_episode(scene, episode, method, None, vlm, job.seed).row
-        memory = _memory(job, episode.scene_id)
+        memory = None if method.kind == "no-memory" else _memory(job, episode.scene_id)
         return run_episode(scene, episode, method, memory, vlm, job.seed).row
     except HevenError as error:
         log.error("episode %s (%s) could not run: %s", episode.id, method.name, error)

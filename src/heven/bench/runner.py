@@ -148,8 +148,8 @@ def run_episode(
             times = SearchTime(drive.moving_seconds, drive.moving_seconds)
             run = AgentRun(drive.trajectory, drive.end_reason, "", times)
         else:
-            if vlm is None or (memory is None and method.kind != "no-memory"):
-                raise ValueError(f"method {method.name} needs the scene's memory and a VLM")
+            if vlm is None:
+                raise ValueError(f"method {method.name} needs a VLM")
             run = run_search(robot, episode.query, method, memory, vlm, cfg)
     return _scored(scene, episode, method, run, cfg, truth)
 
