@@ -11,7 +11,8 @@ facing it, makes `--frames` observations of the changed scene. The same observat
 
 - the local update: `SSTUpdater.sightings` (the frames' detections localised:
   `local_perception_seconds`) then `SSTUpdater.apply` per frame (match, decay, re-attach,
-  re-caption through the caption cache: only areas and rooms whose caption input changed;
+  captions brought up to date through the caption cache: only areas and rooms whose caption
+  input changed ask the VLM, and captions name furniture, not the small objects;
   `local_seconds`);
 - reference 1, the full SST rebuild: the object map integrates the frames (timed apart as
   `new_frames_perception_seconds`), then `build_sst` from scratch with a new builder (every

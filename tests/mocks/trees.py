@@ -8,8 +8,8 @@
     living     area l.1 "lounge":   pillar:6 sofa (6, 1), pillar:7 tv_stand (7, 5)
     kitchen    area k.1 "cooking":  pillar:8 counter (6, 3.5)
 
-Captions are the room and area names; each pillar has one member (a plain object), so its
-`describe` text is "<key>: <member>".
+Captions are the room and area names; each pillar has one member (a plain object), so a
+pillar's `describe` text is "<key>: <member>", a room's or area's "<name> with <members>".
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from heven.agent.mapping.explore import ExploreConfig
 from heven.agent.mapping.occupancy import OccupancyMap
 from heven.agent.sst import SST, SSTConfig, build_sst
 from heven.bench.explore_run import explore_scene, load_exploration, save_exploration
-from heven.core import VLM
+from heven.core import VLM, InputError
 from heven.core.grid import FloorGrid
 from heven.world.scene import Scene
 
@@ -66,8 +66,11 @@ def scene_memory(
     for depth in sorted(set(depths)):
         path = folder / f"sst-L{depth}.json"
         if path.exists():
-            ssts[depth] = SST.load(path)
-            continue
+            try:
+                ssts[depth] = SST.load(path)
+                continue
+            except InputError as err:  # an older version, or a file cut short
+                log.warning("scene %s: cached SST not used (%s)", scene.id, err)
         log.info("scene %s: building its L%d SST", scene.id, depth)
         sst = build_sst(loaded.object_map, loaded.grid, loaded.rooms, vlm, SSTConfig(depth=depth))
         sst.save(path)

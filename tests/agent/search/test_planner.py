@@ -5,7 +5,7 @@ fails, on-the-move interruption, and speculative versus blocking idle time."""
 import math
 
 import numpy as np
-from tests.agent.search.conftest import HOME_SCORES
+from tests.agent.search.conftest import HOME_SCORES, scores_for
 from tests.mocks.grid_robot import GridRobot, Seen, floor_grid, open_floor
 from tests.mocks.scripted_vlm import ScriptedVLM
 from tests.mocks.trees import PILLARS, home_tree
@@ -60,9 +60,13 @@ def test_finds_a_target_on_a_kept_pillar_and_stops_next_to_it():
 
 def test_re_prunes_without_the_visited_pillars_when_the_sub_tree_is_exhausted():
     wallet = Seen("wallet", (3.0, 4.85))  # on the chair, pillar:3: pruned away in round 1
-    record, planner, vlm = search([wallet], config=SearchConfig(look_angles=(0.0,)), reach=1.0)
-    assert record.end_reason == "stop"
     first_round = ["pillar:1", "pillar:2", "pillar:4", "pillar:5", "pillar:6", "pillar:7"]
+    # the rooms of round 2 list fewer objects: their texts are scored as those of round 1
+    scores = HOME_SCORES | scores_for(home_tree().remove_leaves(first_round))
+    record, planner, vlm = search(
+        [wallet], config=SearchConfig(look_angles=(0.0,)), reach=1.0, vlm=ScriptedVLM(scores=scores)
+    )
+    assert record.end_reason == "stop"
     assert sorted(planner.visited) == sorted(first_round)
     # The second pruning offered only what was left: the bedroom and the kitchen, then the
     # chair alone in the bedside area.

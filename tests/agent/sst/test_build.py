@@ -27,11 +27,13 @@ def test_full_tree_has_rooms_areas_and_pillars(grid, rooms):
     assert children_ids(sst, "area:1.2") == ["pillar:6", "pillar:8"]
     assert [p.id for p in sst.leaves("room:2")] == ["pillar:10", "pillar:12"]
     assert all(leaf.key is not None for leaf in sst.leaves())
-    # captions bottom-up: areas from pillar descriptions, rooms from area captions
-    assert sst.node("area:1.1").caption == "bed: book, pillow, phone | nightstand: lamp"
+    # captions bottom-up: areas from their furniture, rooms from area captions; the text the
+    # VLM is shown adds the objects on that furniture
+    assert sst.node("area:1.1").caption == "bed | nightstand"
     assert sst.node("room:1").caption == (
         sst.node("area:1.1").caption + " | " + sst.node("area:1.2").caption
     )
+    assert sst.describe("area:1.1") == "bed | nightstand with book, pillow, phone, lamp"
     areas, rooms_count = len(sst.of_kind("area")), len(sst.of_kind("room"))
     assert vlm.captions == areas + rooms_count
     assert sst.usage.input_tokens == CAPTION_USAGE.input_tokens * vlm.captions

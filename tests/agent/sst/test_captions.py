@@ -1,12 +1,14 @@
-"""The caption cache: an area or room whose caption input is unchanged keeps its caption
-without a VLM call; a changed one is asked again; a full build captions everything."""
+"""Captions: an area's is made from its furniture, a room's from its areas' captions, so small
+objects that move cost no call; an area or room whose caption input is unchanged keeps its
+caption without a VLM call (the cache); a changed one is asked again; a full build captions
+everything."""
 
 import numpy as np
-from tests.agent.sst.conftest import EchoVLM, bedroom_and_office, camera_frame
+from tests.agent.sst.conftest import SLEEP, EchoVLM, bedroom_and_office, camera_frame
 
 from heven.agent.sst.build import SSTBuilder, SSTConfig
 from heven.agent.sst.model import SST
-from heven.agent.sst.update import Sighting, SSTUpdater
+from heven.agent.sst.update import Sighting, SSTUpdater, UpdateConfig
 from heven.core import Box3D, Caption
 
 AWAY = camera_frame((0.2, 1.0, 1.0), np.pi)  # facing west: nothing of the map in view
@@ -75,19 +77,39 @@ def test_an_object_moved_on_the_same_pillar_costs_no_call(grid, rooms):
     assert {n.id: n.caption for n in up.sst.nodes.values()} == captions
 
 
-def test_an_object_moved_to_another_pillar_recaptions_its_area_and_room_only(grid, rooms):
+def test_an_object_moved_to_another_area_costs_no_call_and_is_listed_where_it_is(grid, rooms):
     vlm = EchoVLM()
     builder, sst = built(grid, rooms, vlm)
     up = SSTUpdater(sst, builder)
+    captions = {n.id: n.caption for n in sst.nodes.values()}
+    calls = vlm.captions
+    report = up.apply([mug_seen_at(sst, (1.6, 0.9, 0.55))], AWAY)  # off the shelf, onto the bed
+    assert report.moved == ["object:9"]
+    # captions name furniture only: none changed, none was asked for
+    assert vlm.captions == calls
+    assert {n.id: n.caption for n in up.sst.nodes.values()} == captions
+    # the texts the search shows list the mug where it is now
+    assert up.sst.describe("area:1.1") == "bed | nightstand with book, pillow, red mug, phone, lamp"
+    assert up.sst.describe("area:1.2") == "desk | shelving unit with bag"
+    assert "red mug" in up.sst.describe("room:1")
+
+
+def test_new_furniture_recaptions_its_area_and_room_only(grid, rooms):
+    vlm = EchoVLM()
+    builder, sst = built(grid, rooms, vlm)
+    up = SSTUpdater(sst, builder, UpdateConfig(count_fraction=1.0))  # no room rebuilt
     before = {n.id: n.caption for n in sst.nodes.values() if n.kind in ("area", "room")}
     calls = vlm.captions
-    report = up.apply([mug_seen_at(sst, (1.2, 3.4, 0.8))], AWAY)  # onto the desk
-    assert report.moved == ["object:9"]
+    armchair = Sighting("armchair", {}, Box3D((3.4, 2.0, 0.45), (0.8, 0.8, 0.9)), SLEEP, 0.9)
+    up.apply([armchair], AWAY)
+    assert vlm.captions == calls  # seen once: pending
+    report = up.apply([armchair], AWAY)
+    assert len(report.added) == 1 and report.rebuilt_rooms == []
     after = {n.id: n.caption for n in up.sst.nodes.values() if n.kind in ("area", "room")}
     changed = sorted(k for k in after if after[k] != before[k])
-    # the desk and the shelf share area 1.2: that area and its room, two calls
-    assert changed == ["area:1.2", "room:1"] and vlm.captions == calls + 2
-    assert after["area:1.2"] == "desk: bag, red mug | shelving unit"
+    area = up.sst.node(f"pillar:{report.added[0].split(':')[1]}").parent
+    assert changed == sorted([area, "room:1"]) and vlm.captions == calls + 2
+    assert "armchair" in after[area]
 
 
 def test_a_loaded_tree_keeps_its_captions_while_their_input_is_unchanged(grid, rooms, tmp_path):
@@ -96,10 +118,13 @@ def test_a_loaded_tree_keeps_its_captions_while_their_input_is_unchanged(grid, r
     vlm = EchoVLM()
     loaded = SST.load(tmp_path / "home.sst")
     up = SSTUpdater(loaded, SSTBuilder(grid, rooms, vlm, SSTConfig()))  # an empty cache, seeded
-    up.apply([mug_seen_at(loaded, (4.05, 3.6, 0.95))], AWAY)
+    # (with every caption, the one-pillar areas of room 2 too)
+    up.apply([mug_seen_at(loaded, (1.2, 3.4, 0.8))], AWAY)  # onto the desk
     assert vlm.captions == 0
-    up.apply([mug_seen_at(loaded, (1.2, 3.4, 0.8))], AWAY)  # onto the desk: input changed
-    assert vlm.captions == 2
+    up.rebuild_room(1)  # re-clustered into the areas it had
+    assert vlm.captions == 0
+    up.rebuild()  # a full rebuild asks afresh
+    assert vlm.captions == len(up.sst.of_kind("area")) + len(up.sst.of_kind("room"))
 
 
 def test_a_room_rebuilt_into_the_areas_it_had_costs_no_call(grid, rooms):

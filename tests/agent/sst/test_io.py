@@ -108,8 +108,13 @@ def test_corrupted_foreign_and_future_files_give_one_line_errors(sst, tmp_path):
     future = tmp_path / "future.sst"
     future.write_bytes(path.read_bytes())
     _rewrite_document(future, lambda d: d.update(version=sst_io.SST_VERSION + 1))
-    with pytest.raises(InputError, match="version: 2 is newer than this HEVEN reads"):
+    with pytest.raises(InputError, match=rf"version: {sst_io.SST_VERSION + 1} is newer than"):
         SST.load(future)
+    older = tmp_path / "older.sst"
+    older.write_bytes(path.read_bytes())
+    _rewrite_document(older, lambda d: d.update(version=sst_io.SST_VERSION - 1))
+    with pytest.raises(InputError, match=r"older\.sst: version: 1 is older .*heven sst build"):
+        SST.load(older)
     foreign = tmp_path / "foreign.sst"
     foreign.write_bytes(path.read_bytes())
     _rewrite_document(foreign, lambda d: d.update(format="heven-object-map"))

@@ -63,8 +63,8 @@ def test_decay_removes_what_is_in_view_and_unseen_only(grid, rooms):
     assert {"object:2", "object:13", "object:5"} <= set(report.removed)
     assert [m.id for m in up.sst.node("pillar:1").members] == ["object:3"]
     assert confidence(up.sst, "object:7") == 0.9
-    # the bed's area was re-captioned without the removed objects
-    assert up.sst.node("area:1.1").caption.startswith("bed: pillow | nightstand")
+    # the bed's area lists the objects left
+    assert up.sst.describe("area:1.1") == "bed | nightstand with pillow"
 
 
 @pytest.mark.parametrize(
@@ -89,7 +89,7 @@ def test_a_moved_object_keeps_its_id_and_joins_the_pillar_that_now_supports_it(g
     assert [m.id for m in up.sst.node("pillar:6").members] == ["object:7", "object:9"]
     assert up.sst.node("pillar:8").members == []
     assert up.sst.describe("pillar:6") == "desk: bag, red mug"
-    assert up.sst.node("area:1.2").caption == "desk: bag, red mug | shelving unit"
+    assert up.sst.describe("area:1.2") == "desk | shelving unit with bag, red mug"
     assert report.rebuilt_rooms == []  # a small object moving does not restructure
 
 

@@ -21,14 +21,18 @@
    "distance"; on homes 4 and 7 of the multi-room suite, seed 0, cuts of 0.5 / 0.55 / 0.6 /
    0.7 gave 26 / 18 / 17 / 12 areas for 41 pillars: 0.5 leaves most pillars alone, 0.7 merges
    whole rooms).
-4. Captions bottom-up through the VLM: each area from its pillars' descriptions
-   (`SST.describe`), each room from its areas' captions; their usage is summed in `SST.usage`.
-   A failed caption falls back to the children's texts joined by "; " (logged). Captions are
-   cached by their input (the children's texts, in order): a node whose input did not change
-   keeps its caption without a VLM call (`SSTBuilder.caption`). `build` starts from an empty
-   cache, so a full build captions every area and room; the local update
-   (`heven.agent.sst.update`) re-captions through the cache, seeded with the tree it was given
-   (`SSTBuilder.remember`), so it asks the VLM only for the nodes whose input changed.
+4. Captions bottom-up through the VLM, of what stays: each area from its pillars' key
+   entities (the furniture), each room from its areas' captions; their usage is summed in
+   `SST.usage`. The small objects, which move, are in no caption: the text the search shows
+   the VLM for a room or an area is its caption with the objects its pillars hold now
+   (`SST.describe`), so an object that moves, appears or goes changes no caption (as it
+   moves no pillar between areas, step 3), and the text is never stale. A failed caption
+   falls back to the children's texts joined by "; " (logged). Captions are cached by their
+   input (the children's texts, in order): a node whose input did not change keeps its
+   caption without a VLM call (`SSTBuilder.caption`). `build` starts from an empty cache, so
+   a full build captions every area and room; the local update (`heven.agent.sst.update`)
+   re-captions through the cache, seeded with the tree it was given (`SSTBuilder.remember`),
+   so it asks the VLM only for the areas whose furniture changed, and their rooms.
 5. Reachability edges between sibling rooms and between sibling areas: the geodesic distance
    between their anchors, the free cell nearest the node's centre (a room: among its own
    cells; an area: the centroid of its pillars' key entities).
@@ -227,7 +231,7 @@ class SSTBuilder:
             sst.add(SSTNode(area_id, "area", None, [], "", centre), parent)
             for pillar in sorted(group, key=lambda p: id_order(p.id)):
                 sst.add(pillar, area_id)
-            sst.node(area_id).caption = self.caption([sst.describe(p.id) for p in group])
+            sst.node(area_id).caption = self.caption(self.caption_input(sst, area_id))
 
     def caption_room(self, sst: SST, room_id: str) -> None:
         sst.node(room_id).caption = self.caption(self.caption_input(sst, room_id))
@@ -306,20 +310,22 @@ class SSTBuilder:
 
     def caption_input(self, sst: SST, node_id: str) -> list[str]:
         """What a room's or area's caption is made from: its areas' captions (a room), its
-        pillars' descriptions (an area)."""
-        node = sst.node(node_id)
-        if node.kind == "room":
-            return [c.caption for c in sst.children(node_id)]
-        return [sst.describe(c) for c in node.children]
+        pillars' key entities (an area). Never the small objects (module docstring, step 4)."""
+        children = sst.children(node_id)
+        if sst.node(node_id).kind == "room":
+            return [c.caption for c in children]
+        return [c.key.describe() for c in children if c.key is not None]
 
     def remember(self, sst: SST) -> None:
         """Cache the tree's captions, each area's and room's keyed by its current input (a
         tree handed to the updater, e.g. loaded from a file, keeps them while that input does
-        not change). Captions that fell back to the join of the input are not cached."""
+        not change). Captions that fell back to the join of two or more inputs are not cached
+        (the next update asks again); a one-input caption equal to its input is a caption."""
         for kind in ("area", "room"):
             for node in sst.of_kind(kind):
                 children = self.caption_input(sst, node.id)
-                if node.caption and children and node.caption != "; ".join(children):
+                fallback = len(children) > 1 and node.caption == "; ".join(children)
+                if node.caption and children and not fallback:
                     self._remember(tuple(children), node.caption)
 
     def _remember(self, key: tuple[str, ...], caption: str) -> None:

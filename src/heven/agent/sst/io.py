@@ -4,7 +4,7 @@ Arrays: "document", the UTF-8 JSON (format "heven-sst", version `SST_VERSION`) a
 "embeddings", (N, D) float32, row i the embedding of the i-th entity listed in the document.
 One file, written through a temporary file and a rename (`core.io.write_bytes_atomic`), so a
 crash mid-save leaves the previous file intact. A corrupted file, or one of another format or
-a newer version, raises InputError with one line naming the file and the problem.
+another version, raises InputError with one line naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -22,7 +22,10 @@ from heven.core import Box3D, InputError, Usage
 from heven.core.io import write_bytes_atomic
 
 SST_FORMAT = "heven-sst"
-SST_VERSION = 1
+SST_VERSION = 2
+"""2: captions summarise furniture only; the small objects are listed from the tree
+(`SST.describe`). A version-1 tree's captions list its small objects too, so it is not read:
+rebuild it."""
 
 
 def _entity_doc(entity: Entity, row: int) -> dict:
@@ -99,6 +102,11 @@ def load_sst(path: str | os.PathLike) -> SST:
     if version > SST_VERSION:
         raise InputError(
             f"{path}: version: {version} is newer than this HEVEN reads ({SST_VERSION})"
+        )
+    if version < SST_VERSION:
+        raise InputError(
+            f"{path}: version: {version} is older than this HEVEN reads ({SST_VERSION}); "
+            "rebuild it with `heven sst build`"
         )
     try:
         return _decode(document, embeddings)

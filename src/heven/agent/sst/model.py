@@ -24,6 +24,8 @@ from heven.core import Box3D, InputError, Usage
 NodeKind = Literal["root", "room", "area", "pillar", "object"]
 NODE_KINDS: tuple[str, ...] = ("root", "room", "area", "pillar", "object")
 LEAF_KINDS: tuple[str, ...] = ("pillar", "object")
+#: Objects a room's or area's text lists (`SST.describe`); the others are counted.
+SHOWN_OBJECTS = 6
 
 
 @dataclass
@@ -154,11 +156,22 @@ class SST:
     # ----------------------------------------------------------------- text
 
     def describe(self, node_id: str) -> str:
-        """The candidate text shown to the VLM: the caption of a room or area; for a pillar
-        "<key label>: <member descriptions>"; for an L0 object "<label> (<attributes>)"."""
+        """The candidate text shown to the VLM. A room or area: its caption (the VLM's summary
+        of its furniture) "with" the objects its pillars hold now (`objects_in`; at most
+        `SHOWN_OBJECTS`, then "and N more"), e.g. "sofa, tv stand with newspaper, remote
+        control". A pillar: "<key label>: <member descriptions>"; an L0 object "<label>
+        (<attributes>)"."""
         node = self.node(node_id)
-        if node.kind in ("room", "area", "root"):
+        if node.kind == "root":
             return node.caption
+        if node.kind in ("room", "area"):
+            objects = self.objects_in(node_id)
+            if not objects:
+                return node.caption
+            listed = ", ".join(objects[:SHOWN_OBJECTS])
+            if len(objects) > SHOWN_OBJECTS:
+                listed += f" and {len(objects) - SHOWN_OBJECTS} more"
+            return f"{node.caption} with {listed}" if node.caption else listed
         if node.key is None:
             raise InputError(f"leaf {node_id!r} has no key entity")
         if node.kind == "object":
@@ -168,6 +181,12 @@ class SST:
         members = ", ".join(member.describe() for member in node.members)
         label = readable(node.key.label)
         return f"{label}: {members}" if members else label
+
+    def objects_in(self, node_id: str) -> list[str]:
+        """The descriptions of the members of the pillars below a node, each once, in tree
+        order."""
+        members = (m.describe() for leaf in self.leaves(node_id) for m in leaf.members)
+        return list(dict.fromkeys(members))
 
     # ----------------------------------------------------------------- editing
 

@@ -27,13 +27,14 @@ from depth, `heven.agent.perception`; features from the embedder), then `apply`:
 4. Restructure. The room whose tally of key-entity displacements exceeds
    `displacement_threshold`, or whose pillar count changed by `count_fraction` of its count at
    the last (re)build, is rebuilt locally: its pillars re-clustered into areas, re-captioned,
-   its area reachability edges recomputed. Areas whose pillars changed are re-captioned (and
-   their room). Captions go through the builder's cache (`SSTBuilder.caption`, seeded with
-   the tree at the start): an area or room whose caption input — its pillars' descriptions,
-   its areas' captions — is what it was asks the VLM nothing, so a re-clustered room whose
-   areas came out as before, or an object re-attached to the pillar it was on, costs no
-   call; a room whose areas' captions came out unchanged is not re-captioned either. A full
-   rebuild happens only on request (`rebuild`); it captions everything afresh.
+   its area reachability edges recomputed. Then every area and room caption is brought up
+   to date through the builder's cache (`SSTBuilder.caption`, seeded with the tree at the
+   start): a node whose caption input — an area's key entities, a room's areas' captions —
+   is what it was asks the VLM nothing. Captions hold no small objects
+   (`heven.agent.sst.build`, step 4), so a moved, new or removed small object costs no call;
+   a new or removed pillar re-captions its area and room, and a re-clustered room only the
+   areas that came out different. A full rebuild happens only on request (`rebuild`); it
+   captions everything afresh.
 
 Rooms are known from the area ids ("area:<room>.<k>"), so depths 2 and 3 restructure; at
 depth 1 pillars and at depth 0 objects are kept current without any restructuring.
@@ -73,7 +74,6 @@ class UpdateConfig:
     must be seen in before it is added. whole_fraction / still_tolerance: how a key entity's
     view counts as whole, and the displacement below which it did not move.
     displacement_threshold / count_fraction: the local reconstruction triggers.
-    recaption: re-caption the areas (and rooms) whose pillars changed.
     max_points_per_detection: larger masks are thinned evenly to this many pixels before their
     box is fitted (as the object map does).
     """
@@ -91,7 +91,6 @@ class UpdateConfig:
     still_tolerance: float = 0.1
     displacement_threshold: float = 0.5
     count_fraction: float = 0.25
-    recaption: bool = True
     max_points_per_detection: int = 800
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
 
@@ -231,7 +230,6 @@ class SSTUpdater:
     def apply(self, sightings: Sequence[Sighting], frame: Frame) -> UpdateReport:
         """Update the tree from localised sightings made in `frame` (module docstring)."""
         report = UpdateReport()
-        changed: set[str] = set()  # leaves whose members changed
         entities = {e.id: e for e in self.sst.entities()}
         leaf_of = self._leaf_index()
         matched, unmatched = self._match(sightings, list(entities.values()))
@@ -255,26 +253,21 @@ class SSTUpdater:
             if entity.confidence < self.config.remove_below:
                 self._remove(entity, leaf)
                 report.removed.append(entity_id)
-                changed.add(leaf.id)
         for sighting in unmatched:
             moved = self._moved(sighting, entities, set(matched) | set(report.removed))
             if moved is not None:
-                old_leaf = self.sst.node(leaf_of[moved.id])
-                self._remove(moved, old_leaf)
-                changed.add(old_leaf.id)
+                self._remove(moved, self.sst.node(leaf_of[moved.id]))
                 moved.box, moved.n_views = sighting.box, moved.n_views + 1
                 moved.confidence = max(moved.confidence, float(sighting.score))
-                changed.add(self._attach(moved))
+                self._attach(moved)
                 report.moved.append(moved.id)
                 continue
             confirmed = self._confirm(sighting)
             if confirmed is not None:
-                changed.add(self._attach(confirmed))
+                self._attach(confirmed)
                 report.added.append(confirmed.id)
-        changed = {leaf for leaf in changed if leaf in self.sst.nodes}
         report.rebuilt_rooms = self._restructure()
-        if self.config.recaption:
-            self._recaption(changed, set(report.rebuilt_rooms))
+        self._recaption()
         return report
 
     # ----------------------------------------------------------------- steps
@@ -391,11 +384,12 @@ class SSTUpdater:
             return
         leaf.members = [m for m in leaf.members if m is not entity]
 
-    def _attach(self, entity: Entity) -> str:
-        """Put an entity where it now belongs (module docstring, step 3); the leaf's id."""
+    def _attach(self, entity: Entity) -> None:
+        """Put an entity where it now belongs (module docstring, step 3)."""
         sst, support = self.sst, self.builder.config.support
         if sst.depth == 0:
-            return self.sst.add(make_object(entity), SST.ROOT)
+            self.sst.add(make_object(entity), SST.ROOT)
+            return
         pillars = [leaf for leaf in sst.leaves() if leaf.key is not None]
         pool = [e for p in pillars for e in (p.key, *p.members)]
         owners = [p for p in pillars for _ in (p.key, *p.members)]
@@ -406,9 +400,9 @@ class SSTUpdater:
             pillar = pillars[anchor] if anchor is not None else None
         if pillar is not None:
             pillar.members = sorted([*pillar.members, entity], key=lambda e: id_order(e.id))
-            return pillar.id
+            return
         node = make_pillar(entity, [])
-        return self.sst.add(node, self._area_for(node))
+        self.sst.add(node, self._area_for(node))
 
     def _area_for(self, pillar: SSTNode) -> str:
         """The parent of a new pillar: the nearest area of its room (the root if none)."""
@@ -493,17 +487,13 @@ class SSTUpdater:
             builder.link(sst, parent, involving=new_areas)  # type: ignore[arg-type]
         sst.usage = builder.usage
 
-    def _recaption(self, leaves: set[str], rebuilt_rooms: set[int]) -> None:
-        """Re-caption the areas holding changed leaves, then their rooms (rooms rebuilt in
-        this frame are already fresh)."""
+    def _recaption(self) -> None:
+        """Bring every area's caption, then every room's, up to date through the caption
+        cache: only a node whose input changed (an area whose furniture changed, a room whose
+        areas' captions did) asks the VLM."""
         builder, sst = self.builder, self.sst
         builder.usage = sst.usage
-        areas = {sst.node(leaf).parent for leaf in leaves}
-        areas = {a for a in areas if a is not None and sst.node(a).kind == "area"}
-        areas = {a for a in areas if self._room_number(a) not in rebuilt_rooms}
-        for area in sorted(areas, key=id_order):
-            sst.node(area).caption = builder.caption(builder.caption_input(sst, area))
-        rooms = {sst.node(a).parent for a in areas}
-        for room in sorted(r for r in rooms if r is not None and sst.node(r).kind == "room"):
-            builder.caption_room(sst, room)
+        for kind in ("area", "room"):
+            for node in sst.of_kind(kind):
+                node.caption = builder.caption(builder.caption_input(sst, node.id))
         sst.usage = builder.usage
