@@ -31,8 +31,15 @@ its new furniture; the pooled figures are given over all homes and over the home
 Target (issue 5): the local update >= 20x faster than a full rebuild on a single moved object
 (paper, Table 2: 0.58 min for HEVEN's update vs 24.28 min for 3D-Mem's rebuild).
 
+`--change furniture` measures the other kind of change instead: a piece of furniture that is
+a pillar's key entity is pushed `FURNITURE_SHIFT` m (seeded direction, onto free floor of its
+room), the small objects on or in it going with it, and the robot looks at it where it now
+stands. Its room may then be rebuilt locally (re-clustered, the areas that came out different
+re-captioned); "found" means one pillar of the updated SST has it as key entity and none is
+left at its old place.
+
 Usage: .venv/bin/python benchmarks/sst_update.py [--homes 10] [--seed 0] [--frames 2]
-       [--out results.json]
+       [--change object|furniture] [--out results.json]
 """
 
 from __future__ import annotations
@@ -45,6 +52,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from heven.agent.mapping.explore import ExploreConfig
 from heven.agent.perception.embedding import DescriptionEmbedder
@@ -124,6 +132,100 @@ def _moved_scene(scene: Scene, object_id: str, furniture_id: str) -> Scene:
     return scene.model_copy(update={"objects": objects})
 
 
+FURNITURE_SHIFT = 0.8
+"""m a piece of furniture is pushed (`--change furniture`); above the 0.5 m restructuring
+trigger."""
+
+
+def _choose_furniture_move(scene: Scene, sst, rng: np.random.Generator):
+    """(furniture id, (2,) shift): a pillar's key entity and a shift of FURNITURE_SHIFT m in
+    one of 8 directions (seeded order) that leaves its footprint on free floor of its room."""
+    matched = match_entities(scene, sst.entities())
+    keys = sorted(
+        {
+            matched[p.key.id].id
+            for p in sst.of_kind("pillar")
+            if p.key.id in matched and matched[p.key.id].furniture
+        }
+    )
+    furniture, rooms = scene.furniture_by_id(), scene.room_by_id()
+    for k in rng.permutation(len(keys)):
+        piece = furniture[keys[k]]
+        if piece.room not in rooms:
+            continue
+        others = [f for f in scene.furniture if f.id != piece.id]
+        free = NavGrid.from_scene(scene.model_copy(update={"furniture": others}))
+        room = Polygon(rooms[piece.room].polygon)
+        box = piece.box.to_box()
+        samples = np.vstack([box.footprint(), (box.footprint() + box.center[:2]) / 2.0])
+        for angle in rng.permutation(8) * (math.pi / 4.0):
+            shift = FURNITURE_SHIFT * np.array([math.cos(angle), math.sin(angle)])
+            if room.contains(Polygon(box.footprint() + shift)) and all(
+                free.is_free(point) for point in samples + shift
+            ):
+                return piece.id, shift
+    raise InputError(f"{scene.id}: no piece of furniture can be moved")
+
+
+def _shifted(spec, shift: np.ndarray):
+    centre = (spec.center[0] + shift[0], spec.center[1] + shift[1], spec.center[2])
+    return spec.model_copy(update={"center": centre})
+
+
+def _furniture_moved_scene(scene: Scene, furniture_id: str, shift: np.ndarray) -> Scene:
+    """The scene with the furniture, and what it supports, moved by `shift` (2,)."""
+    furniture = [
+        f.model_copy(update={"box": _shifted(f.box, shift)}) if f.id == furniture_id else f
+        for f in scene.furniture
+    ]
+    objects = [
+        o.model_copy(update={"box": _shifted(o.box, shift)})
+        if o.support is not None and o.support.furniture == furniture_id
+        else o
+        for o in scene.objects
+    ]
+    return scene.model_copy(update={"furniture": furniture, "objects": objects})
+
+
+def _change(scene: Scene, sst, rng: np.random.Generator, kind: str):
+    """(changed scene, the furniture to look at, what changed) for `--change kind`."""
+    if kind == "object":
+        object_id, furniture_id = _choose_move(scene, sst, rng)
+        changed = _moved_scene(scene, object_id, furniture_id)
+        return changed, furniture_id, {"moved_object": object_id, "to_furniture": furniture_id}
+    furniture_id, shift = _choose_furniture_move(scene, sst, rng)
+    changed = _furniture_moved_scene(scene, furniture_id, shift)
+    return (
+        changed,
+        furniture_id,
+        {"moved_furniture": furniture_id, "shift": shift.round(3).tolist()},
+    )
+
+
+def _found(scene: Scene, changed: Scene, sst, what: dict) -> bool:
+    """Whether the updated SST shows the change (module docstring)."""
+    matched = match_entities(changed, sst.entities())
+    pillars = sst.of_kind("pillar")
+    if "moved_object" in what:
+        moved_to = [
+            matched[p.key.id].id if p.key.id in matched else None
+            for p in pillars
+            if any(m.id in matched and matched[m.id].id == what["moved_object"] for m in p.members)
+        ]
+        return moved_to == [what["to_furniture"]]
+    furniture_id = what["moved_furniture"]
+    old = scene.furniture_by_id()[furniture_id]
+    held = [p for p in pillars if p.key.id in matched and matched[p.key.id].id == furniture_id]
+    left = [
+        p
+        for p in pillars
+        if p not in held
+        and p.key.label == old.category
+        and np.linalg.norm(np.subtract(p.key.box.center[:2], old.box.center[:2])) < 0.3
+    ]
+    return len(held) == 1 and not left
+
+
 def _place_facing(robot: SimRobot, scene: Scene, furniture_id: str) -> None:
     """Teleport the robot to a collision-free pose 1.0-1.6 m from the furniture's centre,
     facing it."""
@@ -152,7 +254,7 @@ def _usage_delta(after: Usage, before: Usage = NO_USAGE) -> tuple[float, int]:
     )
 
 
-def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
+def measure_home(index: int, seed: int, frames: int, vlm, change: str = "object") -> dict:
     scene = generate_scene("multi-room", seed, index=index).memory_construction_view()
     home_seed = seed * 1000 + index
     explore_config = ExploreConfig()
@@ -163,8 +265,7 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     grid = result.map.to_floor_grid(explore_config.planning_radius)
     builder = SSTBuilder(grid, result.rooms, vlm, SSTConfig())
     sst = builder.build(entities_of(object_map))
-    object_id, furniture_id = _choose_move(scene, sst, np.random.default_rng(home_seed))
-    changed = _moved_scene(scene, object_id, furniture_id)
+    changed, furniture_id, what = _change(scene, sst, np.random.default_rng(home_seed), change)
     detector = SimulatedDetector(changed, DetectorConfig(seed=home_seed + 1))
     robot = SimRobot(changed, detector=detector)
     _place_facing(robot, changed, furniture_id)
@@ -200,17 +301,10 @@ def measure_home(index: int, seed: int, frames: int, vlm) -> dict:
     memory_s = exploration_perception_s + new_frames_perception_s + full_s
 
     stats = rebuilt.stats()
-    matched = match_entities(changed, updater.sst.entities())
-    moved_to = [
-        matched.get(p.key.id).id if p.key.id in matched else None
-        for p in updater.sst.of_kind("pillar")
-        if any(matched.get(m.id) is not None and matched[m.id].id == object_id for m in p.members)
-    ]
     return {
         "scene": scene.id,
-        "moved_object": object_id,
-        "to_furniture": furniture_id,
-        "update_found_it_on_new_furniture": moved_to == [furniture_id],
+        **what,
+        "update_found_the_change": _found(scene, changed, updater.sst, what),
         "reports": [{k: v for k, v in vars(r).items() if k != "seen" and v} for r in reports],
         "local_seconds": round(local_s, 4),
         "local_perception_seconds": round(local_perception_s, 4),
@@ -257,9 +351,7 @@ def pooled(rows: list[dict]) -> dict:
     }
     return {
         "homes": n,
-        "moved_object_found_on_new_furniture": sum(
-            r["update_found_it_on_new_furniture"] for r in rows
-        ),
+        "change_found": sum(r["update_found_the_change"] for r in rows),
         "local_seconds_mean": round(local / n, 4),
         "local_perception_seconds_mean": round(local_perc / n, 4),
         "local_caption_calls_mean": total("local_caption_calls") / n,
@@ -287,18 +379,19 @@ def main() -> None:
     parser.add_argument("--homes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--frames", type=int, default=2)
+    parser.add_argument("--change", choices=("object", "furniture"), default="object")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     vlm = make_vlm("offline")
     rows = []
     for index in range(args.homes):
-        row = measure_home(index, args.seed, args.frames, vlm)
+        row = measure_home(index, args.seed, args.frames, vlm, args.change)
         rows.append(row)
         print(json.dumps(row), flush=True)
     summary = {
         "all_homes": pooled(rows),
-        "homes_where_the_move_was_found": pooled(
-            [r for r in rows if r["update_found_it_on_new_furniture"]]
+        "homes_where_the_change_was_found": pooled(
+            [r for r in rows if r["update_found_the_change"]]
         ),
     }
     if args.out is not None:

@@ -5,6 +5,7 @@ import json
 import pytest
 
 import heven.bench.run as bench_run
+from heven.agent.sst import SST
 from heven.bench.methods import resolve_methods
 from heven.bench.report import report_markdown, summarize
 from heven.core import InputError
@@ -110,14 +111,18 @@ def test_outcomes_count_how_each_episode_ended():
 @pytest.mark.slow
 def test_heven_end_to_end_twice_gives_identical_results(scenes, tmp_path):
     """Memory construction, the search on the virtual clock and scoring, in the two-room home;
-    the second run reuses the first's memory cache and must write the same results."""
+    the second run reuses the first's memory cache, whose SST file was cut short (a cached SST
+    it cannot read is built again), and must write the same results."""
     import shutil
 
     first, second = tmp_path / "a", tmp_path / "b"
     summary = bench_run.run_bench(scenes, first, "heven,oracle", per_scene=2, seed=0)
     shutil.copytree(first / "cache", second / "cache")
+    (sst_file,) = (second / "cache").glob("*/sst-L3.json")
+    sst_file.write_bytes(sst_file.read_bytes()[:100])
     bench_run.run_bench(scenes, second, "heven,oracle", per_scene=2, seed=0)
     assert (first / "results.jsonl").read_text() == (second / "results.jsonl").read_text()
+    assert SST.load(sst_file).stats() == SST.load(first / sst_file.relative_to(second)).stats()
     heven = summary["methods"]["heven"]
     assert heven["episodes"] == 2 and heven["tokens"] > 0
     rows = bench_run.read_results(first / "results.jsonl")

@@ -55,25 +55,28 @@ class BenchJob:
     depths: tuple[int, ...]  # SST depths the methods use
 
 
-# One worker's loaded scenes and memories (a worker process runs many episodes).
+# One worker's loaded scene and memory (a worker process runs many episodes), keyed by what
+# they are loaded from: two benches in one process do not share them.
 _SCENES: dict[str, Scene] = {}
-_MEMORIES: dict[str, SceneMemory] = {}
+_MEMORIES: dict[tuple, SceneMemory] = {}
 
 
 def _scene(job: BenchJob, scene_id: str) -> Scene:
-    if scene_id not in _SCENES:
+    path = job.scenes[scene_id]
+    if path not in _SCENES:
         _SCENES.clear()  # scenes come in order: keep one
-        _SCENES[scene_id] = load_scene(job.scenes[scene_id])
-    return _SCENES[scene_id]
+        _SCENES[path] = load_scene(path)
+    return _SCENES[path]
 
 
 def _memory(job: BenchJob, scene_id: str) -> SceneMemory:
-    if scene_id not in _MEMORIES:
+    key = (job.cache, scene_id, job.seed, job.depths)
+    if key not in _MEMORIES:
         _MEMORIES.clear()
         vlm = make_vlm(job.vlm, job.vlm_config)
         scene = _scene(job, scene_id)
-        _MEMORIES[scene_id] = scene_memory(scene, job.cache, job.seed, vlm, job.depths)
-    return _MEMORIES[scene_id]
+        _MEMORIES[key] = scene_memory(scene, job.cache, job.seed, vlm, job.depths)
+    return _MEMORIES[key]
 
 
 def build_memory(job: BenchJob, scene_id: str) -> str:
