@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from tests.agent.sst.conftest import (
     SMALL,
+    WORK,
     EchoVLM,
     bedroom_and_office,
     camera_frame,
@@ -193,3 +194,31 @@ def test_observations_are_localised_from_depth(grid, rooms):
 def test_update_config_checks():
     with pytest.raises(InputError, match="decay"):
         UpdateConfig(decay=1.0)
+
+
+def test_pushed_furniture_takes_its_objects_along_and_restructures_its_room(grid, rooms):
+    up = updater(grid, rooms)
+    desk = next(e for e in up.sst.entities() if e.id == "object:6")
+    # pushed 0.8 m south: its centre is 0.5 m beyond its old box grown by the match radius
+    pushed = Sighting("desk", {}, Box3D((1.0, 2.7, 0.375), (1.2, 0.6, 0.75)), desk.embedding, 0.9)
+    facing_north = camera_frame(EYE, np.pi / 2)
+    pillars = len(up.sst.of_kind("pillar"))
+    report = up.apply([pushed], facing_north)
+    assert report.moved == ["object:6"] and report.added == []
+    assert report.rebuilt_rooms == [1]  # 0.8 m of displacement > 0.5 m
+    pillar = up.sst.node("pillar:6")
+    assert pillar.key.box.center == (1.0, 2.7, 0.375)
+    assert pillar.members[0].box.center == pytest.approx((0.9, 2.7, 0.85))  # the bag went along
+    assert len(up.sst.of_kind("pillar")) == pillars
+    again = up.apply([pushed], facing_north)  # now where the tree has it
+    assert again.seen == ["object:6"] and again.moved == [] and again.added == []
+
+
+def test_furniture_of_another_kind_where_a_desk_was_pushed_is_new(grid, rooms):
+    up = updater(grid, rooms)
+    table = Sighting("table", {}, Box3D((1.0, 2.7, 0.375), (1.2, 0.6, 0.75)), WORK, 0.9)
+    facing_north = camera_frame(EYE, np.pi / 2)
+    assert up.apply([table], facing_north).moved == []
+    report = up.apply([table], facing_north)  # a second view confirms it
+    assert report.moved == [] and len(report.added) == 1
+    assert up.sst.node("pillar:6").key.box.center == (1.0, 3.5, 0.375)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from heven.agent.sst.model import Entity
-from heven.core import InputError
+from heven.core import Box3D, InputError
 
 # Sample lattice of a footprint in its own frame, fractions of the half-size, (49, 2).
 _LATTICE = np.stack(np.meshgrid(*(np.linspace(-1.0, 1.0, 7),) * 2), axis=-1).reshape(-1, 2)
@@ -134,7 +134,7 @@ def _partial_supporter(entities: Sequence[Entity], j: int, config: SupportConfig
         for i, lower in enumerate(entities)
         if i != j
         and lower.box.top_z >= config.min_support_height
-        and is_key_sized(lower, config)
+        and is_key_sized(lower.box, config)
         and _rests_on_top(lower, upper, config)
     ]
     near = [(d, i) for d, i in near if d <= config.partial_reach]
@@ -176,12 +176,9 @@ def support_parents(entities: Sequence[Entity], config: SupportConfig) -> list[i
     return _break_cycles([supporter_of(entities, j, config) for j in range(len(entities))])
 
 
-def is_key_sized(entity: Entity, config: SupportConfig) -> bool:
-    """Whether an entity is large enough to be furniture, a key entity by itself."""
-    return (
-        entity.box.footprint_area >= config.key_min_area
-        or entity.box.size[2] >= config.key_min_height
-    )
+def is_key_sized(box: Box3D, config: SupportConfig) -> bool:
+    """Whether an object of this box is large enough to be furniture, a key entity by itself."""
+    return box.footprint_area >= config.key_min_area or box.size[2] >= config.key_min_height
 
 
 def _break_cycles(parents: list[int | None]) -> list[int | None]:
@@ -214,7 +211,7 @@ def group_pillars(
     parents = support_parents(entities, config)
     roots = [i for i in range(len(entities)) if parents[i] is None]
     supporting = {p for p in parents if p is not None}
-    keys = [i for i in roots if i in supporting or is_key_sized(entities[i], config)]
+    keys = [i for i in roots if i in supporting or is_key_sized(entities[i].box, config)]
     members: dict[int, list[int]] = {k: [] for k in keys}
     for i in range(len(entities)):
         if parents[i] is not None:

@@ -17,13 +17,16 @@ from depth, `heven.agent.perception`; features from the embedder), then `apply`:
    shorter than its own depth by more than `occlusion_margin` — loses confidence
    (c *= decay) and is removed below `remove_below`. A member out of view, occluded, or at a
    pixel without depth keeps its confidence.
-3. New and moved. An unmatched sighting that matches (label and feature cosine >=
-   `move_similarity`) a member not seen in this frame is that member, moved: it leaves its old
-   pillar. Other unmatched sightings are new once seen in `confirm_views` frames (pending
-   sightings are matched like entities). Either way the object is attached to the pillar that
-   now supports it (`support.supports`, against every key entity and member), else by the
-   floor rule; furniture-sized objects that nothing supports start a new pillar, placed in its
-   room's nearest area.
+3. New and moved. A furniture-sized unmatched sighting that matches (label and feature
+   cosine >= `move_similarity`) a pillar's key entity within `push_radius`, not seen in this
+   frame though the top of its recorded box is in view, is that furniture, pushed: the pillar
+   takes the new box, its members go with it, and the shift adds to the room's displacement
+   tally (step 4). An unmatched sighting that matches a member not seen in this frame is that
+   member, moved: it leaves its old pillar. Other unmatched sightings are new once seen in
+   `confirm_views` frames (pending sightings are matched like entities). A moved member or a
+   new object is attached to the pillar that now supports it (`support.supports`, against
+   every key entity and member), else by the floor rule; furniture-sized objects that nothing
+   supports start a new pillar, placed in its room's nearest area.
 4. Restructure. The room whose tally of key-entity displacements exceeds
    `displacement_threshold`, or whose pillar count changed by `count_fraction` of its count at
    the last (re)build, is rebuilt locally: its pillars re-clustered into areas, re-captioned,
@@ -73,7 +76,8 @@ class UpdateConfig:
     match_similarity / move_similarity: the matching rules. confirm_views: frames a new object
     must be seen in before it is added. whole_fraction / still_tolerance: how a key entity's
     view counts as whole, and the displacement below which it did not move.
-    displacement_threshold / count_fraction: the local reconstruction triggers.
+    displacement_threshold / count_fraction: the local reconstruction triggers. push_radius:
+    how far a piece of furniture may have been pushed to be recognised (step 3).
     max_points_per_detection: larger masks are thinned evenly to this many pixels before their
     box is fitted (as the object map does).
     """
@@ -90,6 +94,7 @@ class UpdateConfig:
     whole_fraction: float = 0.7
     still_tolerance: float = 0.1
     displacement_threshold: float = 0.5
+    push_radius: float = 2.0
     count_fraction: float = 0.25
     max_points_per_detection: int = 800
     box: BoxEstimateConfig = field(default_factory=BoxEstimateConfig)
@@ -99,7 +104,7 @@ class UpdateConfig:
             raise InputError(f"update config: decay in (0, 1), gain in [0, 1]: {self}")
         if min(self.confirm_views, self.max_points_per_detection) < 1:
             raise InputError(f"update config: confirm_views, max_points_per_detection >= 1: {self}")
-        if min(self.max_range, self.match_radius) <= 0:
+        if min(self.max_range, self.match_radius, self.push_radius) <= 0:
             raise InputError(f"update config: ranges > 0: {self}")
 
 
@@ -236,6 +241,14 @@ class SSTUpdater:
         for entity_id, sighting in matched.items():
             self._see(entities[entity_id], sighting, leaf_of[entity_id])
             report.seen.append(entity_id)
+        unpushed = []
+        for sighting in unmatched:  # first, so that pushed pillars' members decay where they are
+            pushed = self._pushed(sighting, frame, set(matched) | set(report.moved))
+            if pushed is None:
+                unpushed.append(sighting)
+                continue
+            self._push(pushed, sighting)
+            report.moved.append(pushed.key.id)  # type: ignore[union-attr]
         states = view_states(
             np.array([e.box.center for e in entities.values()]).reshape(-1, 3), frame, self.config
         )
@@ -243,7 +256,7 @@ class SSTUpdater:
             leaf = self.sst.node(leaf_of[entity_id])
             furniture = leaf.kind == "pillar" and leaf.key is entity
             if entity_id in matched or (
-                furniture and is_key_sized(entity, self.builder.config.support)
+                furniture and is_key_sized(entity.box, self.builder.config.support)
             ):
                 continue
             if state != "visible":
@@ -253,7 +266,7 @@ class SSTUpdater:
             if entity.confidence < self.config.remove_below:
                 self._remove(entity, leaf)
                 report.removed.append(entity_id)
-        for sighting in unmatched:
+        for sighting in unpushed:
             moved = self._moved(sighting, entities, set(matched) | set(report.removed))
             if moved is not None:
                 self._remove(moved, self.sst.node(leaf_of[moved.id]))
@@ -334,6 +347,50 @@ class SSTUpdater:
         if room is not None and shift > self.config.still_tolerance:
             self._displacement[room] = self._displacement.get(room, 0.0) + shift
 
+    def _pushed(self, sighting: Sighting, frame: Frame, excluded: set[str]) -> SSTNode | None:
+        """The pillar whose key entity this unmatched sighting shows pushed, if any (module
+        docstring, step 3): the nearest furniture-sized key of the same label and feature
+        cosine >= `move_similarity`, within `push_radius`, not seen in this frame although
+        the top of its recorded box is in it."""
+        support, cfg = self.builder.config.support, self.config
+        if not is_key_sized(sighting.box, support):
+            return None
+        centre = np.array(sighting.box.center[:2])
+        candidates = []
+        for leaf in self.sst.of_kind("pillar"):
+            key = leaf.key
+            if key is None or key.id in excluded or not is_key_sized(key.box, support):
+                continue
+            if key.label != sighting.label or (
+                float(np.dot(key.embedding, sighting.embedding)) < cfg.move_similarity
+            ):
+                continue
+            distance = float(np.linalg.norm(np.array(key.box.center[:2]) - centre))
+            top = (*key.box.center[:2], key.box.top_z)
+            if distance <= cfg.push_radius and view_state(np.array(top), frame, cfg) != (
+                "out_of_view"
+            ):
+                candidates.append((distance, id_order(leaf.id), leaf))
+        return min(candidates, key=lambda c: c[:2])[2] if candidates else None
+
+    def _push(self, pillar: SSTNode, sighting: Sighting) -> None:
+        """Move a pillar to where its key entity was seen: the key takes the sighting's box,
+        the members go with it, and the shift adds to the room's displacement tally."""
+        key = pillar.key
+        assert key is not None
+        shift = np.subtract(sighting.box.center[:2], key.box.center[:2])
+        for member in pillar.members:
+            x, y, z = member.box.center
+            member.box = Box3D((x + shift[0], y + shift[1], z), member.box.size, member.box.yaw)
+        key.box, key.n_views = sighting.box, key.n_views + 1
+        key.confidence += self.config.gain * (1.0 - key.confidence)
+        pillar.center = np.array(sighting.box.center[:2], float)
+        room = self._room_number(pillar.id)
+        if room is not None:
+            self._displacement[room] = self._displacement.get(room, 0.0) + float(
+                np.linalg.norm(shift)
+            )
+
     def _moved(
         self,
         sighting: Sighting,
@@ -395,7 +452,7 @@ class SSTUpdater:
         owners = [p for p in pillars for _ in (p.key, *p.members)]
         below = supporter_of([*pool, entity], len(pool), support)
         pillar = owners[below] if below is not None else None
-        if pillar is None and not is_key_sized(entity, support):
+        if pillar is None and not is_key_sized(entity.box, support):
             anchor = floor_anchor([p.key for p in pillars], entity, support)  # type: ignore[misc]
             pillar = pillars[anchor] if anchor is not None else None
         if pillar is not None:
