@@ -222,3 +222,26 @@ def test_furniture_of_another_kind_where_a_desk_was_pushed_is_new(grid, rooms):
     report = up.apply([table], facing_north)  # a second view confirms it
     assert report.moved == [] and len(report.added) == 1
     assert up.sst.node("pillar:6").key.box.center == (1.0, 3.5, 0.375)
+
+
+@pytest.mark.parametrize(("south", "pushed"), [(0.7, True), (1.5, False)])
+def test_furniture_out_of_view_counts_as_pushed_only_if_it_still_touches(
+    grid, rooms, south, pushed
+):
+    up = updater(grid, rooms)
+    desk = next(e for e in up.sst.entities() if e.id == "object:6")  # y from 3.2 to 3.8
+    box = Box3D((1.0, 3.5 - south, 0.375), (1.2, 0.6, 0.75))  # 0.1 m apart, or 0.9 m
+    away = camera_frame(EYE, np.pi)  # the desk's old place is out of view
+    report = up.apply([Sighting("desk", {}, box, desk.embedding, 0.9)], away)
+    assert report.moved == (["object:6"] if pushed else [])
+
+
+def test_two_sightings_in_one_frame_move_a_member_once(grid, rooms):
+    up = updater(grid, rooms)
+    mug = next(e for e in up.sst.entities() if e.id == "object:9")
+    onto_desk = Sighting("mug", {}, Box3D((1.2, 3.4, 0.8), (0.08, 0.08, 0.1)), mug.embedding, 0.8)
+    onto_bed = Sighting("mug", {}, Box3D((1.6, 0.9, 0.55), (0.08, 0.08, 0.1)), mug.embedding, 0.8)
+    report = up.apply([onto_desk, onto_bed], camera_frame(EYE, np.pi))
+    assert report.moved == ["object:9"]
+    holders = [p.id for p in up.sst.of_kind("pillar") if "object:9" in [m.id for m in p.members]]
+    assert holders == ["pillar:6"]  # the desk; the other mug is pending, a new object

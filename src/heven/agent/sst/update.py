@@ -19,10 +19,11 @@ from depth, `heven.agent.perception`; features from the embedder), then `apply`:
    pixel without depth keeps its confidence.
 3. New and moved. A furniture-sized unmatched sighting that matches (label and feature
    cosine >= `move_similarity`) a pillar's key entity within `push_radius`, not seen in this
-   frame though the top of its recorded box is in view, is that furniture, pushed: the pillar
-   takes the new box, its members go with it, and the shift adds to the room's displacement
-   tally (step 4). An unmatched sighting that matches a member not seen in this frame is that
-   member, moved: it leaves its old pillar. Other unmatched sightings are new once seen in
+   frame though the top of its recorded box is in view (or whose footprint the sighting's
+   touches, within `match_radius`), is that furniture, pushed: the pillar takes the new box,
+   its members go with it, and the shift adds to the room's displacement tally (step 4). An
+   unmatched sighting that matches a member not seen or moved in this frame is that member,
+   moved: it leaves its old pillar. Other unmatched sightings are new once seen in
    `confirm_views` frames (pending sightings are matched like entities). A moved member or a
    new object is attached to the pillar that now supports it (`support.supports`, against
    every key entity and member), else by the floor rule; furniture-sized objects that nothing
@@ -158,6 +159,16 @@ def view_state(point: np.ndarray, frame: Frame, config: UpdateConfig) -> str:
     return view_states(np.asarray(point)[None], frame, config)[0]
 
 
+def _touching(a: Box3D, b: Box3D, margin: float) -> bool:
+    """Whether two footprints overlap or come within `margin` m (corners and centres tested
+    both ways)."""
+    for one, other in ((a, b), (b, a)):
+        points = np.vstack([one.footprint(), one.center[:2]])
+        if min(other.horizontal_distance_to(p) for p in points) <= margin:
+            return True
+    return False
+
+
 def _entity_of(sighting: Sighting, entity_id: str) -> Entity:
     return Entity(
         id=entity_id,
@@ -267,7 +278,8 @@ class SSTUpdater:
                 self._remove(entity, leaf)
                 report.removed.append(entity_id)
         for sighting in unpushed:
-            moved = self._moved(sighting, entities, set(matched) | set(report.removed))
+            excluded = set(matched) | set(report.removed) | set(report.moved)
+            moved = self._moved(sighting, entities, excluded)
             if moved is not None:
                 self._remove(moved, self.sst.node(leaf_of[moved.id]))
                 moved.box, moved.n_views = sighting.box, moved.n_views + 1
@@ -351,7 +363,8 @@ class SSTUpdater:
         """The pillar whose key entity this unmatched sighting shows pushed, if any (module
         docstring, step 3): the nearest furniture-sized key of the same label and feature
         cosine >= `move_similarity`, within `push_radius`, not seen in this frame although
-        the top of its recorded box is in it."""
+        the top of its recorded box is in it, or whose footprint the sighting's touches
+        (within `match_radius`)."""
         support, cfg = self.builder.config.support, self.config
         if not is_key_sized(sighting.box, support):
             return None
@@ -366,9 +379,11 @@ class SSTUpdater:
             ):
                 continue
             distance = float(np.linalg.norm(np.array(key.box.center[:2]) - centre))
-            top = (*key.box.center[:2], key.box.top_z)
-            if distance <= cfg.push_radius and view_state(np.array(top), frame, cfg) != (
-                "out_of_view"
+            if distance > cfg.push_radius:
+                continue
+            top = np.array((*key.box.center[:2], key.box.top_z))
+            if _touching(key.box, sighting.box, cfg.match_radius) or (
+                view_state(top, frame, cfg) != "out_of_view"
             ):
                 candidates.append((distance, id_order(leaf.id), leaf))
         return min(candidates, key=lambda c: c[:2])[2] if candidates else None
