@@ -355,8 +355,13 @@ class SSTUpdater:
             leaf.center = np.array(sighting.box.center[:2], float)
         else:
             shift = max(entity.box.horizontal_distance_to(c) for c in sighting.box.footprint())
-        room = self._room_number(leaf_id)
-        if room is not None and shift > self.config.still_tolerance:
+        if shift > self.config.still_tolerance:
+            self._tally(leaf_id, shift)
+
+    def _tally(self, pillar_id: str, shift: float) -> None:
+        """Add a key entity's displacement (m) to its room's tally (step 4)."""
+        room = self._room_number(pillar_id)
+        if room is not None:
             self._displacement[room] = self._displacement.get(room, 0.0) + shift
 
     def _pushed(self, sighting: Sighting, frame: Frame, excluded: set[str]) -> SSTNode | None:
@@ -400,11 +405,7 @@ class SSTUpdater:
         key.box, key.n_views = sighting.box, key.n_views + 1
         key.confidence += self.config.gain * (1.0 - key.confidence)
         pillar.center = np.array(sighting.box.center[:2], float)
-        room = self._room_number(pillar.id)
-        if room is not None:
-            self._displacement[room] = self._displacement.get(room, 0.0) + float(
-                np.linalg.norm(shift)
-            )
+        self._tally(pillar.id, float(np.linalg.norm(shift)))
 
     def _moved(
         self,
