@@ -27,6 +27,7 @@ from heven.core.vlm import (
     Usage,
     Verification,
     VLMImage,
+    listing,
 )
 
 __all__ = [
@@ -61,6 +62,7 @@ __all__ = [
     "Verification",
     "VirtualClock",
     "WallClock",
+    "listing",
     "motion_steps",
     "size_class",
     "wrap_angle",

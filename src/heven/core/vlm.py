@@ -142,9 +142,16 @@ class Verification:
         return self.error is None
 
 
+def listing(items: Sequence[str], limit: int) -> str:
+    """How a text for the VLM lists items: the first `limit` joined by ", ", then how many were
+    left out ("mug, book and 2 more")."""
+    text = ", ".join(items[:limit])
+    return text + f" and {len(items) - limit} more" if len(items) > limit else text
+
+
 @dataclass(frozen=True, slots=True)
 class Caption:
-    """A short caption summarizing an area's pillars or a room's areas."""
+    """A short caption summarizing an area's furniture or a room's areas."""
 
     text: str
     usage: Usage = Usage()

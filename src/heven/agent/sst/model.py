@@ -19,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-from heven.core import Box3D, InputError, Usage
+from heven.core import Box3D, InputError, Usage, listing
 
 NodeKind = Literal["root", "room", "area", "pillar", "object"]
 NODE_KINDS: tuple[str, ...] = ("root", "room", "area", "pillar", "object")
@@ -168,10 +168,8 @@ class SST:
             objects = self.objects_in(node_id)
             if not objects:
                 return node.caption
-            listed = ", ".join(objects[:SHOWN_OBJECTS])
-            if len(objects) > SHOWN_OBJECTS:
-                listed += f" and {len(objects) - SHOWN_OBJECTS} more"
-            return f"{node.caption} with {listed}" if node.caption else listed
+            shown = listing(objects, SHOWN_OBJECTS)
+            return f"{node.caption} with {shown}" if node.caption else shown
         if node.key is None:
             raise InputError(f"leaf {node_id!r} has no key entity")
         if node.kind == "object":

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from heven.core import TARGET_CATEGORIES
+from heven.core import TARGET_CATEGORIES, listing
 from heven.vlm.config import OfflineConfig
 from heven.vlm.offline.commonsense import OBJECT, RECEPTACLE, ROOM, Commonsense
 from heven.vlm.offline.query import canonical, parse_query_text
@@ -205,11 +205,7 @@ class OfflineReasoner:
             objects += [p for p in phrases(members) if p not in objects and p not in entities]
         if not entities:
             return "empty"
-        text = ", ".join(entities[:MAX_CAPTION_ENTITIES])
-        if len(entities) > MAX_CAPTION_ENTITIES:
-            text += f" and {len(entities) - MAX_CAPTION_ENTITIES} more"
+        text = listing(entities, MAX_CAPTION_ENTITIES)
         if objects:
-            text += " with " + ", ".join(objects[:MAX_CAPTION_OBJECTS])
-            if len(objects) > MAX_CAPTION_OBJECTS:
-                text += f" and {len(objects) - MAX_CAPTION_OBJECTS} more"
+            text += " with " + listing(objects, MAX_CAPTION_OBJECTS)
         return text
