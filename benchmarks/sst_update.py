@@ -95,16 +95,21 @@ def fresh_embedder() -> DescriptionEmbedder:
     return DescriptionEmbedder(model)
 
 
+def _key_furniture(matched: dict, sst) -> dict[str, str]:
+    """Pillar id -> the scene furniture its key entity matched (`match_entities`)."""
+    return {
+        p.id: matched[p.key.id].id
+        for p in sst.of_kind("pillar")
+        if p.key.id in matched and matched[p.key.id].furniture
+    }
+
+
 def _choose_move(scene: Scene, sst, rng: np.random.Generator):
     """(object id, new furniture id): a small object the SST holds, and another furniture
     with a top surface whose pillar is in the SST."""
     matched = match_entities(scene, sst.entities())
     held = sorted(e.id for e in matched.values() if not e.furniture and e.support is not None)
-    keys = {
-        matched[p.key.id].id
-        for p in sst.of_kind("pillar")
-        if p.key.id in matched and matched[p.key.id].furniture
-    }
+    keys = set(_key_furniture(matched, sst).values())
     furniture = scene.furniture_by_id()
     tops = sorted(
         f
@@ -140,14 +145,7 @@ trigger."""
 def _choose_furniture_move(scene: Scene, sst, rng: np.random.Generator):
     """(furniture id, (2,) shift): a pillar's key entity and a shift of FURNITURE_SHIFT m in
     one of 8 directions (seeded order) that leaves its footprint on free floor of its room."""
-    matched = match_entities(scene, sst.entities())
-    keys = sorted(
-        {
-            matched[p.key.id].id
-            for p in sst.of_kind("pillar")
-            if p.key.id in matched and matched[p.key.id].furniture
-        }
-    )
+    keys = sorted(set(_key_furniture(match_entities(scene, sst.entities()), sst).values()))
     furniture, rooms = scene.furniture_by_id(), scene.room_by_id()
     for k in rng.permutation(len(keys)):
         piece = furniture[keys[k]]
@@ -205,17 +203,17 @@ def _change(scene: Scene, sst, rng: np.random.Generator, kind: str):
 def _found(scene: Scene, changed: Scene, sst, what: dict) -> bool:
     """Whether the updated SST shows the change (module docstring)."""
     matched = match_entities(changed, sst.entities())
-    pillars = sst.of_kind("pillar")
+    pillars, keyed = sst.of_kind("pillar"), _key_furniture(matched, sst)
     if "moved_object" in what:
         moved_to = [
-            matched[p.key.id].id if p.key.id in matched else None
+            keyed.get(p.id)
             for p in pillars
             if any(m.id in matched and matched[m.id].id == what["moved_object"] for m in p.members)
         ]
         return moved_to == [what["to_furniture"]]
     furniture_id = what["moved_furniture"]
     old = scene.furniture_by_id()[furniture_id]
-    held = [p for p in pillars if p.key.id in matched and matched[p.key.id].id == furniture_id]
+    held = [p for p in pillars if keyed.get(p.id) == furniture_id]
     left = [
         p
         for p in pillars
